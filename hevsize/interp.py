@@ -18,11 +18,80 @@ from numpy.typing import ArrayLike, NDArray
 FloatArray = NDArray[np.float64]
 
 
-def _cell_index(grid: FloatArray, x: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
-    """Return the lower cell index and the fractional position in it, clamped to the grid."""
-    index = np.searchsorted(grid, x, side="right")
-    index -= 1
-    np.clip(index, 0, grid.size - 2, out=index)
+#: Largest look-up table of `_CellTable` [entries]; finer grids use `numpy.searchsorted`.
+_MAX_TABLE_SIZE = 4096
+#: Grids whose cell tables are kept (read-only grids only), by identity.
+_TABLES: dict[int, tuple[FloatArray, _CellTable]] = {}
+
+
+class _CellTable:
+    """Cell search on a uniform sub-grid: the same cells as a binary search, cheaper.
+
+    The range of the grid is cut into ``M`` equal bins of width ``h`` at most a third of
+    the smallest grid spacing, so two adjacent bins hold at most one node. ``lower[m]`` is
+    the node index found by a binary search at the left edge of bin ``m``; a query in bin
+    ``m`` (rounding may put it one bin off) lies in that cell or a neighbour, which one
+    comparison with each bounding node decides. The result equals
+    ``clip(searchsorted(grid, x, "right") - 1, 0, n - 2)`` for every non-NaN ``x``.
+    """
+
+    def __init__(self, grid: FloatArray) -> None:
+        spacing = float(np.min(np.diff(grid)))
+        self.origin = float(grid[0])
+        self.inverse_width = 3.0 / spacing
+        bins = int(np.ceil((float(grid[-1]) - self.origin) * self.inverse_width)) + 1
+        edges = self.origin + np.arange(bins) / self.inverse_width
+        padded = np.concatenate(([-np.inf], grid, [np.inf]))
+        self.lower = np.searchsorted(grid, edges, side="right") - 1
+        self.below = padded[self.lower + 1]
+        self.above = padded[self.lower + 2]
+        self.last_bin = float(bins - 1)
+        self.last_cell = grid.size - 2
+
+    def index(self, x: FloatArray) -> NDArray[np.intp]:
+        """Lower cell index of every `x`, clamped to ``0 .. n - 2`` (NaN: some cell)."""
+        z = (x - self.origin) * self.inverse_width
+        np.fmax(z, 0.0, out=z)
+        np.fmin(z, self.last_bin, out=z)
+        m = z.astype(np.intp)
+        index = self.lower.take(m)
+        index += x >= self.above.take(m)
+        index -= x < self.below.take(m)
+        np.clip(index, 0, self.last_cell, out=index)
+        return index
+
+
+def _cell_table(grid: FloatArray) -> _CellTable | None:
+    """The cached `_CellTable` of a read-only grid (None: use a binary search)."""
+    entry = _TABLES.get(id(grid))
+    if entry is not None and entry[0] is grid:
+        return entry[1]
+    if grid.flags.writeable or grid.size < 2:
+        return None
+    spacing = float(np.min(np.diff(grid)))
+    if not spacing > 0.0 or (float(grid[-1]) - float(grid[0])) * 3.0 / spacing > _MAX_TABLE_SIZE:
+        return None
+    if len(_TABLES) > 1024:
+        _TABLES.clear()
+    table = _CellTable(grid)
+    _TABLES[id(grid)] = (grid, table)
+    return table
+
+
+def cell_index(grid: FloatArray, x: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
+    """Return the lower cell index and the fractional position in it, clamped to the grid.
+
+    The index is that of a binary search (`numpy.searchsorted`), found through a cached
+    `_CellTable` for read-only grids of moderate resolution (every map grid).
+    """
+    x = np.asarray(x, dtype=float)
+    table = _cell_table(grid)
+    if table is None or x.ndim == 0:
+        index = np.searchsorted(grid, x, side="right")
+        index -= 1
+        np.clip(index, 0, grid.size - 2, out=index)
+    else:
+        index = table.index(x)
     frac = x - grid.take(index)
     frac /= np.diff(grid).take(index)
     np.clip(frac, 0.0, 1.0, out=frac)
@@ -65,8 +134,29 @@ def bilinear(
     # The cell search runs on each argument's own (un-broadcast) shape: a speed shared by
     # all candidates of a step is searched once. Everything is elementwise, so the result
     # is the same bit for bit as on the broadcast arrays.
-    i, u = _cell_index(x_grid, np.atleast_1d(_compact(xa)))
-    j, w = _cell_index(y_grid, np.atleast_1d(_compact(ya)))
+    out = bilinear_in_cells(
+        values,
+        cell_index(x_grid, np.atleast_1d(_compact(xa))),
+        cell_index(y_grid, np.atleast_1d(_compact(ya))),
+    )
+    if out.shape == shape:
+        return out
+    if out.size == int(np.prod(shape)):
+        return out.reshape(shape)
+    return np.array(np.broadcast_to(out, shape))
+
+
+def bilinear_in_cells(
+    values: FloatArray,
+    x_cell: tuple[NDArray[np.intp], FloatArray],
+    y_cell: tuple[NDArray[np.intp], FloatArray],
+) -> FloatArray:
+    """`bilinear` from the cells of its arguments (`cell_index`), broadcast together.
+
+    For callers that search one argument's cells once and gather them for many queries
+    (elementwise the same expressions as `bilinear`, so the same bits).
+    """
+    (i, u), (j, w) = x_cell, y_cell
     flat = np.ascontiguousarray(values, dtype=float).ravel()
     n_y = values.shape[1]
     k = i * n_y + j
@@ -80,12 +170,7 @@ def bilinear(
     w_low = 1.0 - w
     low = w_low * f00 + w * f01
     high = w_low * f10 + w * f11
-    out = (1.0 - u) * low + u * high
-    if out.shape == shape:
-        return out
-    if out.size == int(np.prod(shape)):
-        return out.reshape(shape)
-    return np.array(np.broadcast_to(out, shape))
+    return np.asarray((1.0 - u) * low + u * high)
 
 
 def _compact(a: FloatArray) -> FloatArray:
@@ -102,6 +187,11 @@ def _compact(a: FloatArray) -> FloatArray:
 def linear(x_grid: FloatArray, values: FloatArray, x: ArrayLike) -> FloatArray:
     """Piecewise-linear interpolation of ``values = f(x_grid)``, clamped at the ends.
 
-    A thin wrapper over `numpy.interp` so that 1-D and 2-D look-ups read alike.
+    A thin wrapper over `numpy.interp` so that 1-D and 2-D look-ups read alike; like
+    `bilinear`, it looks up a broadcast argument once per distinct element.
     """
-    return np.asarray(np.interp(np.asarray(x, dtype=float), x_grid, values), dtype=float)
+    xa = np.asarray(x, dtype=float)
+    compact = _compact(xa)
+    out = np.asarray(np.interp(compact, x_grid, values), dtype=float)
+    # A broadcast argument is interpolated once per distinct element (same values).
+    return out if compact is xa else np.array(np.broadcast_to(out, xa.shape))

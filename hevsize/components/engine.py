@@ -221,9 +221,10 @@ class EngineMap:
         feasible
             True where the point is inside the envelope (see the module docstring).
         """
-        speed, torque = np.broadcast_arrays(
-            np.asarray(speed_rad_per_s, dtype=float), np.asarray(torque_n_m, dtype=float)
-        )
+        # The speed-only quantities (WOT, closed throttle, running range) are evaluated on
+        # the speed's own shape and broadcast by the comparisons: the same values.
+        speed = np.asarray(speed_rad_per_s, dtype=float)
+        torque = np.asarray(torque_n_m, dtype=float)
         grid = self.speed_grid_rad_per_s
         wot = linear(grid, self.max_torque_grid_n_m, speed)
         ct = linear(grid, self.closed_throttle_grid_n_m, speed)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +36,8 @@ COST_FIELDS: tuple[str, ...] = (
 ALL_FIELDS_UP_TO = 8
 #: A block as a function of the steps and one array per control axis.
 BlockFunction = Callable[..., OperatingPoints]
+#: The cost fields of a block, as arrays broadcasting to its grid.
+CostFunction = Callable[..., dict[str, Any]]
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,9 @@ class AxisBlock:
 
     function: BlockFunction
     axes: tuple[np.ndarray, ...]
+    #: Optional kernel returning only the `COST_FIELDS` (broadcastable to the grid), by the
+    #: same expressions as `function` at every feasible candidate.
+    cost: CostFunction | None = None
 
     @property
     def sizes(self) -> tuple[int, ...]:
@@ -54,16 +60,23 @@ class AxisBlock:
         """Number of candidates (product of the axis lengths)."""
         return int(np.prod(self.sizes))
 
-    def cost_fields(self, pt: Powertrain, s: Steps) -> dict[str, np.ndarray]:
-        """`COST_FIELDS` of every candidate for flat steps `s`, shape ``(k, candidates)``."""
-        return self._fields(pt, s, COST_FIELDS)
+    def cost_fields(
+        self, pt: Powertrain, s: Steps, memo: dict[object, Any] | None = None
+    ) -> dict[str, np.ndarray]:
+        """`COST_FIELDS` of every candidate for flat steps `s`, shape ``(k, candidates)``
+        (`memo`: results the cost kernels of one build share, e.g. the rear e-axle)."""
+        return self._fields(pt, s, COST_FIELDS, {} if memo is None else memo)
 
     def all_fields(self, pt: Powertrain, s: Steps) -> OperatingPoints:
         """Every field of every candidate, shape ``(k, candidates)``."""
         return OperatingPoints(self._fields(pt, s, None))
 
     def _fields(
-        self, pt: Powertrain, s: Steps, names: Sequence[str] | None
+        self,
+        pt: Powertrain,
+        s: Steps,
+        names: Sequence[str] | None,
+        memo: dict[object, Any] | None = None,
     ) -> dict[str, np.ndarray]:
         k, n_axes = s.n_steps, len(self.axes)
         column = _shaped(s, (k,) + (1,) * n_axes)
@@ -71,10 +84,13 @@ class AxisBlock:
             a.reshape((1,) * (1 + i) + (a.size,) + (1,) * (n_axes - 1 - i))
             for i, a in enumerate(self.axes)
         ]
-        points = self.function(pt, column, *controls)
         shape = (k, *self.sizes)
+        if names is not None and self.cost is not None and set(names) <= set(COST_FIELDS):
+            cost = self.cost(pt, column, *controls, {} if memo is None else memo)
+            return {name: _flat_candidates(np.asarray(cost[name]), shape) for name in names}
+        points = self.function(pt, column, *controls)
         return {
-            name: np.broadcast_to(points[name], shape).reshape(k, -1)
+            name: _flat_candidates(points[name], shape)
             for name in (points.arrays if names is None else names)
         }
 
@@ -82,6 +98,13 @@ class AxisBlock:
         """The candidate `local[t]` of this block at every flat step ``t`` of `s`."""
         index = np.unravel_index(local, self.sizes)
         return self.function(pt, s, *(a[i] for a, i in zip(self.axes, index, strict=True)))
+
+
+def _flat_candidates(values: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """`values` broadcast to the grid `shape` as ``(steps, candidates)``."""
+    if values.shape != shape:
+        values = np.broadcast_to(values, shape)
+    return values.reshape(shape[0], -1)
 
 
 def _shaped(s: Steps, shape: tuple[int, ...]) -> Steps:
@@ -121,7 +144,8 @@ class BlockCandidates:
                 {n: np.concatenate([p[n] for p in parts], axis=1) for n in names}
             )
             return cls(pt, s, tuple(blocks), {n: full[n] for n in COST_FIELDS}, full)
-        parts_cost = [b.cost_fields(pt, s) for b in blocks]
+        memo: dict[object, Any] = {}
+        parts_cost = [b.cost_fields(pt, s, memo) for b in blocks]
         cost = {n: np.concatenate([p[n] for p in parts_cost], axis=1) for n in COST_FIELDS}
         return cls(pt, s, tuple(blocks), cost)
 

@@ -32,9 +32,12 @@ from hevsize.evaluator.paths import (
     engine_fuel,
     gearbox_delivery,
     gearbox_input,
+    machine_feasible,
     machine_power,
+    machine_power_in_cells,
 )
 from hevsize.evaluator.points import Mode, OperatingPoints, build_points
+from hevsize.interp import cell_index
 
 
 def _aux_torque(pt: Powertrain, engine_speed: FloatArray) -> FloatArray:
@@ -149,6 +152,19 @@ def ev_block(pt: Powertrain, s: Steps, front_share: ArrayLike, gear: ArrayLike) 
     return _finish(pt, s, fields)
 
 
+def _coupled(
+    pt: Powertrain, s: Steps, front_share: ArrayLike, gear: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Front force, wheel speed, gearbox input speed and torque, engine speed (held at
+    its minimum by a slipping clutch in first gear) and accessory torque of an engine
+    coupled to the front wheels (module docstring: launch rule)."""
+    f_front = np.asarray(front_share, dtype=float) * s.force_n
+    ww = s.wheel_speed_rad_per_s
+    w_in, t_in = gearbox_input(pt.gearbox, f_front, ww, gear, s.tyre_radius_m)
+    w_e = np.where(np.asarray(gear) == 1, np.maximum(w_in, pt.engine.min_speed_rad_per_s), w_in)
+    return f_front, ww, w_in, t_in, w_e, _aux_torque(pt, w_e)
+
+
 def engine_block(
     pt: Powertrain,
     s: Steps,
@@ -165,12 +181,7 @@ def engine_block(
     accessories, saturating at WOT, the P2 (if any) turning at zero torque.
     """
     veh, gb, eng, r = pt.vehicle, pt.gearbox, pt.engine, s.tyre_radius_m
-    share = np.asarray(front_share, dtype=float)
-    f_front = share * s.force_n
-    ww = s.wheel_speed_rad_per_s
-    w_in, t_in = gearbox_input(gb, f_front, ww, gear, r)
-    w_e = np.where(np.asarray(gear) == 1, np.maximum(w_in, eng.min_speed_rad_per_s), w_in)
-    t_aux = _aux_torque(pt, w_e)
+    f_front, ww, w_in, t_in, w_e, t_aux = _coupled(pt, s, front_share, gear)
     wot = eng.max_torque_n_m(w_e)
     p2r = veh.p2_ratio
     w_p2 = p2r * w_in
@@ -210,6 +221,151 @@ def engine_block(
     fields.update(_engine_aux_fields(pt, True))
     fields["mode"] = Mode.engine_only if engine_only else Mode.parallel
     return _finish(pt, s, fields)
+
+
+def _rear_cached(
+    pt: Powertrain, s: Steps, share: np.ndarray, memo: dict[object, Any]
+) -> dict[str, Any]:
+    """`_rear` of ``F - share F`` for steps x share (share on axis 1 of the column `s`, any
+    further axes of length 1), computed once per set of shares and kept in `memo`."""
+    key = ("rear", share.ravel().tobytes())
+    if key not in memo:
+        fields = _rear(pt, s, s.force_n - share * s.force_n)
+        memo[key] = {n: np.reshape(v, np.shape(v)[:2]) for n, v in fields.items()}
+    trailing = (1,) * (max(np.ndim(s.force_n), share.ndim) - 2)
+    return {n: v.reshape(*v.shape, *trailing) for n, v in memo[key].items()}
+
+
+def ev_cost_fields(
+    pt: Powertrain, s: Steps, front_share: ArrayLike, gear: ArrayLike, memo: dict[object, Any]
+) -> dict[str, Any]:
+    """The cost fields of `ev_block` with a P2 driving through `gear` (the expressions of
+    `_p2_front_ev`, element by element, without the fields the cost does not need)."""
+    veh, gb, r = pt.vehicle, pt.gearbox, s.tyre_radius_m
+    p2, p2r = veh.p2_motor, veh.p2_ratio
+    assert p2 is not None
+    share = np.asarray(front_share, dtype=float)
+    f_front = share * s.force_n
+    ww = s.wheel_speed_rad_per_s
+    w_in, t_in = gearbox_input(gb, f_front, ww, gear, r)
+    w_p2 = p2r * w_in
+    excess = np.maximum(t_in / p2r - p2.max_torque_n_m(w_p2), 0.0)
+    wheel_torque = np.asarray(f_front, dtype=float) * r
+    delivered = wheel_torque - excess * p2r * gb.total_ratio(gear) * gb.efficiency_frac
+    t_p2 = gb.input_torque_n_m(delivered / r * r, ww, gear) / p2r
+    power, ok = machine_power(p2, w_p2, t_p2)
+    rear = _rear_cached(pt, s, share, memo)
+    return {
+        "fuel_rate_g_per_s": 0.0,
+        "battery_power_w": power
+        + rear.get("rear_machine_electrical_power_w", 0.0)
+        + pt.battery_aux_power_w(),
+        "deficit_force_n": np.add((wheel_torque - delivered) / r, rear.get("deficit_force_n", 0.0)),
+        "feasible": np.logical_and(ok, rear["feasible"]),
+        "engine_on": False,
+    }
+
+
+def engine_only_cost_fields(
+    pt: Powertrain, s: Steps, front_share: ArrayLike, gear: ArrayLike, memo: dict[object, Any]
+) -> dict[str, Any]:
+    """The cost fields of `engine_block` with ``engine_only=True`` (same expressions,
+    element by element); a P2 turns at zero torque, so its power is that of steps x gear."""
+    veh, gb, eng, r = pt.vehicle, pt.gearbox, pt.engine, s.tyre_radius_m
+    share = np.asarray(front_share, dtype=float)
+    f_front, ww, w_in, t_in, w_e, t_aux = _coupled(pt, s, share, gear)
+    shortfall = np.maximum(t_in + t_aux - eng.max_torque_n_m(w_e), 0.0)
+    wheel_torque = np.asarray(f_front, dtype=float) * r
+    delivered = wheel_torque - shortfall * gb.total_ratio(gear) * gb.efficiency_frac
+    t_clutch = gb.input_torque_n_m(delivered / r * r, ww, gear)
+    fuel, ok = engine_fuel(eng, w_e, t_clutch + t_aux)
+    ok = ok & (~(w_e > w_in) | (t_clutch >= 0.0))
+    rear = _rear_cached(pt, s, share, memo)
+    power: Any = rear.get("rear_machine_electrical_power_w", 0.0)
+    if veh.p2_motor is not None:
+        p2_power, p2_ok = machine_power(veh.p2_motor, veh.p2_ratio * w_in, 0.0)
+        ok = ok & p2_ok
+        power = p2_power + power
+    return {
+        "fuel_rate_g_per_s": fuel,
+        "battery_power_w": power + pt.battery_aux_power_w(),
+        "deficit_force_n": np.add((wheel_torque - delivered) / r, rear.get("deficit_force_n", 0.0)),
+        "feasible": np.logical_and(ok, rear["feasible"]),
+        "engine_on": True,
+    }
+
+
+def parallel_cost_fields(
+    pt: Powertrain,
+    s: Steps,
+    front_share: ArrayLike,
+    gear: ArrayLike,
+    engine_torque_frac: ArrayLike,
+    memo: dict[object, Any],
+) -> dict[str, Any]:
+    """The cost fields (`hevsize.evaluator.axes.COST_FIELDS`) of the parallel mode of
+    `engine_block` with a P2, by the same expressions element by element, for controls on
+    separate axes (steps x share x gear x level).
+
+    Only the P2 torque needs the whole grid. Where the P2 does not saturate (shortfall 0)
+    the gearbox delivers the whole front force, so its input torque is that of steps x
+    share x gear; the saturated candidates are evaluated on their own. The P2 loss map is
+    looked up only at feasible candidates: an infeasible one gets battery power 0 (a
+    strategy masks it with `INFEASIBLE_COST_W`, so among candidates that are all infeasible
+    the choice rests on fuel and deficit).
+    """
+    veh, gb, eng, r = pt.vehicle, pt.gearbox, pt.engine, s.tyre_radius_m
+    p2, p2r = veh.p2_motor, veh.p2_ratio
+    assert p2 is not None
+    share = np.asarray(front_share, dtype=float)
+    gears = np.asarray(gear)
+    f_front, ww, w_in, t_in, w_e, t_aux = _coupled(pt, s, share, gear)
+    wot = eng.max_torque_n_m(w_e)
+    w_p2 = p2r * w_in
+    t_clutch = np.asarray(engine_torque_frac) * wot - t_aux
+    t_p2_req = (t_in - t_clutch) / p2r
+    shortfall = np.maximum(t_p2_req - p2.max_torque_n_m(w_p2), 0.0) * p2r
+    # `gearbox_delivery`: what the shortfall removes from the front wheel torque.
+    wheel_torque = np.asarray(f_front, dtype=float) * r
+    delivered = wheel_torque - shortfall * gb.total_ratio(gear) * gb.efficiency_frac
+    f_def = (wheel_torque - delivered) / r
+    # Gearbox input torque of the delivered force: unsaturated candidates deliver it all.
+    t_in_del = np.array(
+        np.broadcast_to(gb.input_torque_n_m(wheel_torque / r * r, ww, gear), shortfall.shape)
+    )
+    sat = np.flatnonzero(shortfall > 0.0)
+    if sat.size:
+        i_k, _, i_g, _ = np.unravel_index(sat, shortfall.shape)
+        t_in_del.flat[sat] = gb.input_torque_n_m(
+            delivered.flat[sat] / r * r, ww.ravel()[i_k], gears.ravel()[i_g]
+        )
+    t_p2 = (t_in_del - t_clutch) / p2r
+    fuel, ok = engine_fuel(eng, w_e, t_clutch + t_aux)
+    ok = ok & (~(w_e > w_in) | (t_clutch >= 0.0))
+    ok = ok & machine_feasible(p2, w_p2, t_p2)
+    rear = _rear_cached(pt, s, share, memo)
+    feasible = np.logical_and(ok, rear["feasible"])
+    live = np.flatnonzero(feasible)
+    power = np.zeros(feasible.shape)
+    if live.size:
+        i_k, i_s, i_g, _ = np.unravel_index(live, feasible.shape)
+        # The P2 speed of a step and gear: its loss-map cell searched once, then gathered.
+        kg = i_k * w_p2.shape[2] + i_g
+        w_kg = w_p2.ravel()
+        cell_i, cell_u = cell_index(p2.speed_grid_rad_per_s, np.abs(w_kg))
+        p2_power = machine_power_in_cells(
+            p2, w_kg.take(kg), t_p2.flat[live], (cell_i.take(kg), cell_u.take(kg))
+        )
+        rear_power = rear.get("rear_machine_electrical_power_w", 0.0)
+        rear_live = np.broadcast_to(rear_power, (*feasible.shape[:2], 1, 1))[i_k, i_s, 0, 0]
+        power.flat[live] = p2_power + rear_live + pt.battery_aux_power_w()
+    return {
+        "fuel_rate_g_per_s": fuel,
+        "battery_power_w": power,
+        "deficit_force_n": np.add(f_def, rear.get("deficit_force_n", 0.0)),
+        "feasible": feasible,
+        "engine_on": True,
+    }
 
 
 def series_block(

@@ -17,6 +17,7 @@ afterwards (`hevsize.evaluator.limits`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,7 +25,15 @@ from numpy.typing import NDArray
 from hevsize.components.battery import BatteryPack
 from hevsize.evaluator.axes import AxisBlock, BlockCandidates, BlockFunction
 from hevsize.evaluator.battery_path import ReferenceBattery, at_reference
-from hevsize.evaluator.blocks import engine_block, ev_block, series_block, standstill_block
+from hevsize.evaluator.blocks import (
+    engine_block,
+    engine_only_cost_fields,
+    ev_block,
+    ev_cost_fields,
+    parallel_cost_fields,
+    series_block,
+    standstill_block,
+)
 from hevsize.evaluator.braking import braking_block
 from hevsize.evaluator.paths import FloatArray, Powertrain, Steps
 from hevsize.evaluator.points import OperatingPoints
@@ -97,7 +106,7 @@ def _p2_ev(shares: tuple[float, ...], gears: np.ndarray) -> list[AxisBlock]:
     """EV candidates with a P2: share 0 in neutral, each positive share in every gear."""
     positive = np.asarray([x for x in shares if x > 0.0])
     blocks = [AxisBlock(_ev_in(0), (np.zeros(1),))] if 0.0 in shares else []
-    return [*blocks, AxisBlock(ev_block, (positive, gears))]
+    return [*blocks, AxisBlock(ev_block, (positive, gears), ev_cost_fields)]
 
 
 def _ev_in(gear: int) -> BlockFunction:
@@ -128,13 +137,19 @@ def _conventional(pt: Powertrain, s: Steps, gear: np.ndarray) -> OperatingPoints
     return engine_block(pt, s, 1.0, gear, 1.0, engine_only=True)
 
 
+def _conventional_cost(
+    pt: Powertrain, s: Steps, gear: np.ndarray, memo: dict[object, Any]
+) -> dict[str, Any]:
+    return engine_only_cost_fields(pt, s, np.ones((1, 1)), gear, memo)
+
+
 def traction_blocks(pt: Powertrain, grid: CandidateGrid) -> list[AxisBlock]:
     """All traction candidates of the architecture, as blocks over their control axes."""
     arch, veh = pt.arch, pt.vehicle
     gears = pt.gearbox.gear_numbers if veh.gearbox is not None else np.zeros(1, np.intp)
     both = (0.0, 0.5, 1.0) if arch is Architecture.bev else grid.front_share_frac
     if arch is Architecture.conventional:
-        return [AxisBlock(_conventional, (gears,))]
+        return [AxisBlock(_conventional, (gears,), _conventional_cost)]
     points = np.arange(pt.series_operating_points[0].size)
     if arch in (Architecture.bev, Architecture.series):
         shares = (
@@ -146,13 +161,20 @@ def traction_blocks(pt: Powertrain, grid: CandidateGrid) -> list[AxisBlock]:
         return [ev, AxisBlock(series_block, (np.asarray(shares, dtype=float), points))]
     if arch is Architecture.p4:
         share = np.asarray((*grid.front_share_frac[1:], *grid.through_road_front_share_frac))
-        return [AxisBlock(_ev_in(0), (np.zeros(1),)), AxisBlock(_engine_only, (share, gears))]
+        return [
+            AxisBlock(_ev_in(0), (np.zeros(1),)),
+            AxisBlock(_engine_only, (share, gears), engine_only_cost_fields),
+        ]
     shares = grid.front_share_frac if arch is Architecture.p2_p4 else (1.0,)
     coupled = np.asarray(shares[1:] if shares[0] == 0.0 else shares, dtype=float)
     blocks = [
         *_p2_ev(shares, gears),
-        AxisBlock(_engine_only, (coupled, gears)),
-        AxisBlock(_parallel, (coupled, gears, np.asarray(grid.engine_torque_frac))),
+        AxisBlock(_engine_only, (coupled, gears), engine_only_cost_fields),
+        AxisBlock(
+            _parallel,
+            (coupled, gears, np.asarray(grid.engine_torque_frac)),
+            parallel_cost_fields if veh.p2_motor is not None else None,
+        ),
     ]
     if arch is Architecture.p2_p4:
         blocks.append(AxisBlock(_series_front(0.0), (points,)))

@@ -23,7 +23,7 @@ from hevsize.components.motor import _ENVELOPE_TOL_N_M as ENVELOPE_TOL_N_M
 from hevsize.components.motor import MotorMap
 from hevsize.components.transmission import Gearbox
 from hevsize.cycles import Cycle
-from hevsize.interp import bilinear
+from hevsize.interp import bilinear, bilinear_in_cells, cell_index
 from hevsize.roadload import wheel_demand
 from hevsize.vehicle import Architecture, ElectricAxle, Vehicle
 
@@ -204,25 +204,65 @@ def machine_power(
     """
     speed = np.asarray(speed_rad_per_s, dtype=float)
     torque = np.asarray(torque_n_m, dtype=float)
-    reverse = speed < 0.0
-    w_abs = np.abs(speed)
-    # Shortcuts that leave every value as is: no reverse speed, no machine at rest.
-    t_fwd = np.where(reverse, -torque, torque) if np.any(reverse) else torque
+    w_abs, t_fwd = _forward_frame(speed, torque)
     loss = bilinear(motor.speed_grid_rad_per_s, motor.torque_grid_n_m, motor.loss_w, w_abs, t_fwd)
+    power = _terminal_power(motor, speed, torque, loss)
+    feasible = machine_feasible(motor, speed, torque)
+    if power.shape != feasible.shape:
+        power = np.broadcast_to(power, feasible.shape)
+    return power, feasible
+
+
+def machine_power_in_cells(
+    motor: MotorMap,
+    speed_rad_per_s: FloatArray,
+    torque_n_m: FloatArray,
+    speed_cell: tuple[NDArray[np.intp], FloatArray],
+) -> FloatArray:
+    """The power of `machine_power` (same expressions) at forward speeds whose loss-map
+    cells `speed_cell` (`hevsize.interp.cell_index` of ``|w|``) were searched already."""
+    torque_cell = cell_index(motor.torque_grid_n_m, torque_n_m)
+    loss = bilinear_in_cells(motor.loss_w, speed_cell, torque_cell)
+    return _terminal_power(motor, speed_rad_per_s, torque_n_m, loss)
+
+
+def _terminal_power(
+    motor: MotorMap, speed: FloatArray, torque: FloatArray, loss: FloatArray
+) -> FloatArray:
+    """``w T + P_loss`` through the inverter; a machine at rest and unloaded draws nothing."""
     power = speed * torque + loss
     if motor.inverter_efficiency_frac < 1.0:
         eta = motor.inverter_efficiency_frac
         power = np.where(power > 0.0, power / eta, power * eta)
+    at_rest = speed == 0.0
+    if np.any(at_rest):
+        power = np.where(at_rest & (torque == 0.0), 0.0, power)
+    return np.asarray(power)
+
+
+def _forward_frame(speed: FloatArray, torque: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``|w|`` and the torque in the forward frame (sign flipped at reverse speed)."""
+    reverse = speed < 0.0
+    # Shortcut that leaves every value as is: no reverse speed.
+    return np.abs(speed), (np.where(reverse, -torque, torque) if np.any(reverse) else torque)
+
+
+def machine_feasible(
+    motor: MotorMap, speed_rad_per_s: ArrayLike, torque_n_m: ArrayLike
+) -> BoolArray:
+    """The feasibility of `machine_power` alone: ``|w| <= w_max`` and the torque inside the
+    motoring or generating envelope at ``|w|`` (the expressions of
+    `MotorMap.electrical_power_w`), the envelope evaluated on the speed's own shape."""
+    w_abs, t_fwd = _forward_frame(
+        np.asarray(speed_rad_per_s, dtype=float), np.asarray(torque_n_m, dtype=float)
+    )
     env_x, env_abs, offset = motor._joint_envelope
     t_motoring = np.interp(w_abs, env_x, env_abs)
     t_generating = np.interp(w_abs + offset, env_x, env_abs)
     t_limit = np.where(t_fwd < 0.0, t_generating, t_motoring)
-    feasible = (w_abs <= motor.max_speed_rad_per_s) & (np.abs(t_fwd) <= t_limit + ENVELOPE_TOL_N_M)
-    at_rest = speed == 0.0
-    if not np.any(at_rest):
-        full = power if power.shape == feasible.shape else np.broadcast_to(power, feasible.shape)
-        return full, feasible
-    return np.where(at_rest & (torque == 0.0), 0.0, power), feasible
+    return np.asarray(
+        (w_abs <= motor.max_speed_rad_per_s) & (np.abs(t_fwd) <= t_limit + ENVELOPE_TOL_N_M)
+    )
 
 
 class AxlePoint(NamedTuple):

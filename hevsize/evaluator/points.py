@@ -114,8 +114,8 @@ def build_points(shape: tuple[int, ...], **given: object) -> OperatingPoints:
                 zeros[dtype] = np.broadcast_to(np.zeros((), dtype=dtype), shape)
             arrays[name] = zeros[dtype]
             continue
-        value = given.pop(name, True)
-        arrays[name] = np.broadcast_to(np.asarray(value, dtype=dtype), shape)
+        value: np.ndarray = np.asarray(given.pop(name, True), dtype=dtype)
+        arrays[name] = value if value.shape == shape else np.broadcast_to(value, shape)
     if given:
         raise TypeError(f"unknown operating-point fields: {', '.join(sorted(given))}")
     return OperatingPoints(arrays)

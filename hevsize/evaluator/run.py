@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from hevsize.allocator import keep_freed_memory
 from hevsize.cycles import Cycle
 from hevsize.errors import InputError, located
 from hevsize.evaluator.assemble import assemble
@@ -89,6 +90,7 @@ def evaluate(
                 f"on_unmet must be one of {_UNMET_POLICIES} and charge_mode one of {_CHARGE_MODES}",
             )
         )
+    keep_freed_memory()
     name, params = strategy_params(strategy)
     pt = Powertrain(vehicle)
     steps = cycle_steps(vehicle, cycle, scheme)
