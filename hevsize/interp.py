@@ -47,6 +47,7 @@ class _CellTable:
         self.above = padded[self.lower + 2]
         self.last_bin = float(bins - 1)
         self.last_cell = grid.size - 2
+        self.width = np.diff(grid)
 
     def index(self, x: FloatArray) -> NDArray[np.intp]:
         """Lower cell index of every `x`, clamped to ``0 .. n - 2`` (NaN: some cell)."""
@@ -57,7 +58,9 @@ class _CellTable:
         index = self.lower.take(m)
         index += x >= self.above.take(m)
         index -= x < self.below.take(m)
-        np.clip(index, 0, self.last_cell, out=index)
+        # The ufuncs, not np.clip: the same result with less overhead per call.
+        np.maximum(index, 0, out=index)
+        np.minimum(index, self.last_cell, out=index)
         return index
 
 
@@ -90,11 +93,14 @@ def cell_index(grid: FloatArray, x: FloatArray) -> tuple[NDArray[np.intp], Float
         index = np.searchsorted(grid, x, side="right")
         index -= 1
         np.clip(index, 0, grid.size - 2, out=index)
+        width = np.diff(grid)
     else:
-        index = table.index(x)
+        index, width = table.index(x), table.width
     frac = x - grid.take(index)
-    frac /= np.diff(grid).take(index)
-    np.clip(frac, 0.0, 1.0, out=frac)
+    frac /= width.take(index)
+    # Clamped to [0, 1] by the ufuncs (NaN stays NaN, as with np.clip).
+    np.maximum(frac, 0.0, out=frac)
+    np.minimum(frac, 1.0, out=frac)
     return index, frac
 
 

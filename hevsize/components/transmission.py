@@ -157,11 +157,17 @@ class Gearbox:
         ratio = self.total_ratio(gear)
         torque = np.asarray(wheel_torque_n_m, dtype=float)
         in_gear = ratio > 0.0
-        safe_ratio = np.where(in_gear, ratio, 1.0)
+        all_in_gear = bool(np.all(in_gear))
+        safe_ratio = ratio if all_in_gear else np.where(in_gear, ratio, 1.0)
         eta = self.efficiency_frac
         mesh = np.where(torque >= 0.0, torque / (safe_ratio * eta), torque * eta / safe_ratio)
-        spin = self.spin_loss_torque_n_m(ratio * np.asarray(wheel_speed_rad_per_s, dtype=float))
-        return np.where(in_gear, mesh + spin, 0.0)
+        if self.spin_loss_n_m or self.spin_loss_n_m_per_rad_per_s:
+            speed = np.asarray(wheel_speed_rad_per_s, dtype=float)
+            mesh = mesh + self.spin_loss_torque_n_m(ratio * speed)
+        # (Without spin losses the drag term is 0 and adding it changes nothing.)
+        out = np.asarray(mesh if all_in_gear else np.where(in_gear, mesh, 0.0))
+        shape = np.broadcast_shapes(out.shape, np.shape(wheel_speed_rad_per_s))
+        return out if out.shape == shape else np.array(np.broadcast_to(out, shape))
 
     def loss_power_w(
         self, wheel_torque_n_m: ArrayLike, wheel_speed_rad_per_s: ArrayLike, gear: ArrayLike
@@ -205,7 +211,9 @@ class Gearbox:
 
     def _checked_gear(self, gear: ArrayLike) -> GearArray:
         gears = np.asarray(gear, dtype=np.intp)
-        if gears.size and (gears.min() < NEUTRAL or gears.max() > self.n_gears):
+        # Small arrays (a gear axis, a scalar) are checked in Python: less overhead.
+        values = gears.ravel().tolist() if gears.size <= 64 else (gears.min(), gears.max())
+        if gears.size and (min(values) < NEUTRAL or max(values) > self.n_gears):
             raise IndexError(f"gear numbers must be in 0..{self.n_gears} (0 = neutral)")
         return gears
 
