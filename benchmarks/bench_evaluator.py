@@ -7,6 +7,7 @@ Budgets (2-core development machine): (1) <= 1 ms, (2) <= 10 ms, (3) <= 2 ms per
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -55,6 +56,9 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--designs", type=int, default=1000)
+    parser.add_argument(
+        "--workers", type=int, default=os.cpu_count() or 1, help="processes for (3)"
+    )
     args = parser.parse_args()
     udds = load_cycle("udds")
     conv, hybrid = vehicle("conventional"), vehicle("p2_p4")
@@ -63,10 +67,12 @@ def main() -> None:
         ("(2) P2+P4, UDDS, CS ECMS", median_s(lambda: evaluate(hybrid, udds), args.runs), 10e-3),
     ]
     batch = designs(args.designs)
-    start = time.perf_counter()
-    evaluate_batch(batch, udds)
-    per_design = (time.perf_counter() - start) / len(batch)
-    rows.append((f"(3) {len(batch)} P2+P4 designs, UDDS, per design", per_design, 2e-3))
+    for workers in sorted({1, args.workers}):
+        start = time.perf_counter()
+        evaluate_batch(batch, udds, workers=workers)
+        per_design = (time.perf_counter() - start) / len(batch)
+        label = f"(3) {len(batch)} P2+P4 designs, UDDS, per design, {workers} process"
+        rows.append((label + ("es" if workers > 1 else ""), per_design, 2e-3))
     rows.append(
         (
             "(4) P2+P4, UDDS, rule-based",
@@ -74,9 +80,9 @@ def main() -> None:
             float("nan"),
         )
     )
-    print(f"{'case':<48} {'median [ms]':>12} {'budget [ms]':>12}")
+    print(f"{'case':<64} {'median [ms]':>12} {'budget [ms]':>12}")
     for name, seconds, budget in rows:
-        print(f"{name:<48} {seconds * 1e3:>12.2f} {budget * 1e3:>12.1f}")
+        print(f"{name:<64} {seconds * 1e3:>12.2f} {budget * 1e3:>12.1f}")
     print("(3) is one pass over all designs (each design's time is the mean of that pass).")
 
 

@@ -199,6 +199,11 @@ class Cycle:
         ):
             object.__setattr__(self, attribute, value)
 
+    def __reduce__(self) -> tuple[type[Cycle], tuple[object, ...]]:
+        """Pickle through the constructor (the phases mapping is a read-only view)."""
+        args = (self.name, self.time_s, self.speed_m_per_s, self.grade_frac, self.source)
+        return (Cycle, (*args, dict(self.phases)))
+
     def __repr__(self) -> str:
         return (
             f"Cycle(name={self.name!r}, samples={self.time_s.size}, "

@@ -1,14 +1,21 @@
 """Many designs of one architecture over one cycle.
 
 The designs are processed in chunks of `chunk_size`; within a design everything is
-vectorised over time and candidates. The wheel demand is shared when the designs share
-the glider. (A leading design axis inside the candidate arrays, exploiting that scaled
-maps are affine in their scale factor, is the planned next step: docs/evaluator.md.)
+vectorised over time and candidates. With ``workers > 1`` the chunks are shared among that
+many processes (`concurrent.futures.ProcessPoolExecutor`): the work per design is array
+arithmetic on ~10^5 candidates, so the cores of the machine add up (the results are sent
+back as plain arrays). A leading design axis inside the candidate arrays, exploiting that
+scaled maps are affine in their scale factors, would remove the per-design Python overhead
+but not the arithmetic (docs/evaluator.md, "Speed").
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from itertools import repeat
+from types import MappingProxyType
 from typing import Any
 
 from hevsize.cycles import Cycle
@@ -23,20 +30,81 @@ def _chunks(items: Sequence[Vehicle], size: int) -> Iterator[Sequence[Vehicle]]:
         yield items[start : start + size]
 
 
+def _portable(result: CycleResult) -> dict[str, Any]:
+    """The fields of `result` with plain dicts for its read-only mappings (picklable)."""
+    state = {f.name: getattr(result, f.name) for f in dataclasses.fields(result)}
+    state["steps"] = dict(result.steps)
+    state["diagnostics"] = dict(result.diagnostics)
+    return state
+
+
+def _restored(state: dict[str, Any]) -> CycleResult:
+    """The `CycleResult` of a `_portable` state (arrays read-only again)."""
+    for values in state["steps"].values():
+        values.setflags(write=False)
+    return CycleResult(
+        **{
+            **state,
+            "steps": MappingProxyType(state["steps"]),
+            "diagnostics": MappingProxyType(state["diagnostics"]),
+        }
+    )
+
+
+def _evaluate_chunk(
+    chunk: Sequence[Vehicle], cycle: Cycle, options: dict[str, Any]
+) -> list[dict[str, Any]]:
+    """Worker: evaluate one chunk, results in portable form."""
+    return [_portable(evaluate(v, cycle, **options)) for v in chunk]
+
+
 def evaluate_batch(
-    vehicles: Sequence[Vehicle], cycle: Cycle, *, chunk_size: int = 64, **options: Any
+    vehicles: Sequence[Vehicle],
+    cycle: Cycle,
+    *,
+    chunk_size: int = 64,
+    workers: int = 1,
+    **options: Any,
 ) -> list[CycleResult]:
     """Evaluate designs of one architecture; `options` as for `evaluate`.
+
+    Parameters
+    ----------
+    vehicles
+        The designs (one architecture).
+    cycle
+        The drive cycle.
+    chunk_size
+        Designs per chunk (the unit of work of a process).
+    workers
+        Processes to share the chunks among; 1 (default) evaluates in this process. With
+        more, a script that calls this must guard its entry point
+        (``if __name__ == "__main__":``) on platforms that spawn processes.
+    options
+        Keyword arguments of `evaluate` (strategy, SOC settings, ...).
+
+    Returns
+    -------
+    list of CycleResult
+        One result per design, in order; identical to `evaluate` on each design.
 
     Raises
     ------
     InputError
-        When the designs do not share one architecture.
+        When the designs do not share one architecture, or `workers` is below 1.
     """
     architectures = {v.architecture for v in vehicles}
     if len(architectures) > 1:
         raise InputError(located(None, "evaluate_batch", "designs must share one architecture"))
+    if workers < 1:
+        raise InputError(located(None, "evaluate_batch", "workers must be at least 1"))
+    chunks = list(_chunks(vehicles, max(1, chunk_size)))
     results: list[CycleResult] = []
-    for chunk in _chunks(vehicles, max(1, chunk_size)):
-        results.extend(evaluate(v, cycle, **options) for v in chunk)
+    if workers == 1 or len(chunks) < 2:
+        for chunk in chunks:
+            results.extend(evaluate(v, cycle, **options) for v in chunk)
+        return results
+    with ProcessPoolExecutor(max_workers=min(workers, len(chunks))) as pool:
+        for part in pool.map(_evaluate_chunk, chunks, repeat(cycle), repeat(options)):
+            results.extend(_restored(state) for state in part)
     return results
