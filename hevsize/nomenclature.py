@@ -20,6 +20,7 @@ from collections.abc import Iterator
 #: Core modules whose public names the page lists, in reading order.
 MODULES = (
     "hevsize.units",
+    "hevsize.allocator",
     "hevsize.cycles",
     "hevsize.roadload",
     "hevsize.coastdown",
@@ -95,6 +96,7 @@ SUFFIX_UNITS = (
     ("_kph", "km/h"),
     ("_kw", "kW"),
     ("_kwh", "kWh"),
+    ("_bytes", "byte"),
     ("_frac", "– (fraction)"),
     ("_pct", "%"),
     ("_mi", "mile"),

@@ -88,9 +88,15 @@ class OperatingPoints:
     def take(self, index: NDArray[np.intp]) -> OperatingPoints:
         """The point ``index[t]`` of the last axis at every leading position."""
         if index.ndim == 1:
-            # One row index for every field (also the broadcast, constant ones).
+            # One row index for every field; a field constant over the candidates (a
+            # broadcast view, stride 0) is sliced instead of gathered.
             rows = np.arange(index.size)
-            return OperatingPoints({name: v[rows, index] for name, v in self.arrays.items()})
+            return OperatingPoints(
+                {
+                    name: v[:, 0] if v.strides[-1] == 0 else v[rows, index]
+                    for name, v in self.arrays.items()
+                }
+            )
         picked = {
             name: np.take_along_axis(values, index[..., np.newaxis], axis=-1)[..., 0]
             for name, values in self.arrays.items()
