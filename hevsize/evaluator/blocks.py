@@ -32,9 +32,9 @@ from hevsize.evaluator.paths import (
     engine_fuel,
     gearbox_delivery,
     gearbox_input,
-    machine_feasible,
     machine_power,
     machine_power_in_cells,
+    machine_torque_bounds,
 )
 from hevsize.evaluator.points import Mode, OperatingPoints, build_points
 from hevsize.interp import cell_index
@@ -325,24 +325,27 @@ def parallel_cost_fields(
     t_clutch = np.asarray(engine_torque_frac) * wot - t_aux
     t_p2_req = (t_in - t_clutch) / p2r
     shortfall = np.maximum(t_p2_req - p2.max_torque_n_m(w_p2), 0.0) * p2r
-    # `gearbox_delivery`: what the shortfall removes from the front wheel torque.
+    shape = shortfall.shape
+    # `gearbox_delivery` and the gearbox input torque of the delivered force: where the P2
+    # does not saturate (shortfall 0) the whole front force is delivered, no deficit.
     wheel_torque = np.asarray(f_front, dtype=float) * r
-    delivered = wheel_torque - shortfall * gb.total_ratio(gear) * gb.efficiency_frac
-    f_def = (wheel_torque - delivered) / r
-    # Gearbox input torque of the delivered force: unsaturated candidates deliver it all.
-    t_in_del = np.array(
-        np.broadcast_to(gb.input_torque_n_m(wheel_torque / r * r, ww, gear), shortfall.shape)
-    )
+    t_in_del = np.array(np.broadcast_to(gb.input_torque_n_m(wheel_torque / r * r, ww, gear), shape))
+    f_def = np.zeros(shape)
     sat = np.flatnonzero(shortfall > 0.0)
     if sat.size:
-        i_k, _, i_g, _ = np.unravel_index(sat, shortfall.shape)
+        i_k, i_s, i_g, _ = np.unravel_index(sat, shape)
+        torque = wheel_torque[i_k, i_s, 0, 0]
+        ratio = gb.total_ratio(gear).ravel()[i_g]
+        delivered = torque - shortfall.flat[sat] * ratio * gb.efficiency_frac
+        f_def.flat[sat] = (torque - delivered) / r
         t_in_del.flat[sat] = gb.input_torque_n_m(
-            delivered.flat[sat] / r * r, ww.ravel()[i_k], gears.ravel()[i_g]
+            delivered / r * r, ww.ravel()[i_k], gears.ravel()[i_g]
         )
     t_p2 = (t_in_del - t_clutch) / p2r
     fuel, ok = engine_fuel(eng, w_e, t_clutch + t_aux)
     ok = ok & (~(w_e > w_in) | (t_clutch >= 0.0))
-    ok = ok & machine_feasible(p2, w_p2, t_p2)
+    speed_ok, low, high = machine_torque_bounds(p2, np.abs(w_p2))
+    ok = ok & speed_ok & (t_p2 >= low) & (t_p2 <= high)
     rear = _rear_cached(pt, s, share, memo)
     feasible = np.logical_and(ok, rear["feasible"])
     live = np.flatnonzero(feasible)

@@ -256,13 +256,21 @@ def machine_feasible(
     w_abs, t_fwd = _forward_frame(
         np.asarray(speed_rad_per_s, dtype=float), np.asarray(torque_n_m, dtype=float)
     )
+    speed_ok, low, high = machine_torque_bounds(motor, w_abs)
+    return np.asarray(speed_ok & (t_fwd >= low) & (t_fwd <= high))
+
+
+def machine_torque_bounds(
+    motor: MotorMap, w_abs: FloatArray
+) -> tuple[BoolArray, FloatArray, FloatArray]:
+    """At ``|w|``: within the speed limit, and the feasible forward-frame torques
+    ``[-(T_gen + tol), T_mot + tol]`` (``|T| <= T_limit + tol`` of
+    `MotorMap.electrical_power_w`, with the sign of ``T`` choosing the envelope; negation
+    is exact, so the comparisons are those of the method)."""
     env_x, env_abs, offset = motor._joint_envelope
-    t_motoring = np.interp(w_abs, env_x, env_abs)
-    t_generating = np.interp(w_abs + offset, env_x, env_abs)
-    t_limit = np.where(t_fwd < 0.0, t_generating, t_motoring)
-    return np.asarray(
-        (w_abs <= motor.max_speed_rad_per_s) & (np.abs(t_fwd) <= t_limit + ENVELOPE_TOL_N_M)
-    )
+    high = np.interp(w_abs, env_x, env_abs) + ENVELOPE_TOL_N_M
+    low = -(np.interp(w_abs + offset, env_x, env_abs) + ENVELOPE_TOL_N_M)
+    return np.asarray(w_abs <= motor.max_speed_rad_per_s), low, high
 
 
 class AxlePoint(NamedTuple):
