@@ -2,12 +2,14 @@
 
 Everything else in the evaluator is vectorised over time. What remains here depends on its
 own past: the SOC of coulomb counting (fallback of `battery_path.battery_trace`) and the
-rule-based mode machine with its hysteresis and minimum on/off times, which is vectorised
-over the designs of a batch instead.
+rule-based mode machine with its hysteresis and minimum on/off times, which runs on Python
+floats, design after design (`PackTable.soc_change` is its SOC step as arrays over designs).
 """
 
 from __future__ import annotations
 
+import bisect
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -176,42 +178,100 @@ class RuleInputs:
 
 
 def rule_recurrence(inp: RuleInputs, table: PackTable, soc0: FloatArray) -> IntArray:
-    """The rule-based mode machine over time, vectorised over designs; option per step.
+    """The rule-based mode machine over time, for each design; option per step.
 
     State per design: engine on/off, time in that state, charge latch, SOC. Hysteresis on
     the EV power threshold and the charge latch; minimum on/off times, overridden only when
-    EV cannot meet the demand (the engine must start).
+    EV cannot meet the demand (the engine must start). The designs run one after the
+    other on Python floats (`_rule_machine`): at the few designs of a call, one numpy call
+    per operation and step costs far more than the arithmetic.
     """
     n_designs, n_steps = inp.ev_ok.shape
-    rows = np.arange(n_designs)
-    soc = np.array(soc0, dtype=float)
-    on = np.zeros(n_designs, bool)
-    latch = np.zeros(n_designs, bool)
-    timer = np.full(n_designs, np.inf)
+    start = np.broadcast_to(np.asarray(soc0, dtype=float), (n_designs,))
     out = np.empty((n_designs, n_steps), dtype=np.intp)
-    for t in range(n_steps):
-        latch = (soc < inp.soc_charge_on_frac) | (latch & (soc <= inp.soc_charge_off_frac))
-        if inp.traction[t]:
-            limit = inp.ev_power_max_w - inp.ev_power_hysteresis_w * on
-            want = ~(
-                (inp.wheel_power_w[t] < limit)
-                & (inp.speed_m_per_s[t] < (inp.ev_speed_max_m_per_s))
-                & (soc > inp.soc_ev_min_frac)
-                & ~latch
-                & inp.ev_ok[:, t]
-            )
-            must = ~inp.ev_ok[:, t]
-        else:
-            want = latch & (inp.charge_at_rest & inp.standstill[t])
-            must = np.zeros(n_designs, bool)
-        stay_on = on & (timer < inp.min_on_s)
-        stay_off = ~on & (timer < inp.min_off_s) & ~must
-        new = (want | stay_on | must) & ~stay_off
-        dt = inp.dt_s[t]
-        timer = np.where(new != on, dt, timer + dt)
-        on = new
-        level = 2 + np.searchsorted(inp.rear_share_soc_frac, soc)
-        option = np.where(on, np.where(latch, 1, level), 0)
-        out[:, t] = option
-        soc = soc + table.soc_change(inp.power_w[rows, t, option], soc, dt)
+    for d in range(n_designs):
+        out[d] = _rule_machine(inp, d, _PackCurves.of(table, d), float(start[d]))
     return out
+
+
+def _rule_machine(inp: RuleInputs, d: int, pack: _PackCurves, soc: float) -> list[int]:
+    """`rule_recurrence` of design `d` from SOC `soc`: the same comparisons and float
+    operations as the array form (`PackTable.soc_change`), one step at a time."""
+    # The SOC-independent parts of the rules, over time (the EV power limit with the
+    # engine on and off: the array form's boolean factor as 1.0 and 0.0).
+    ev_ok = inp.ev_ok[d]
+    ev_allowed = ((inp.speed_m_per_s < inp.ev_speed_max_m_per_s) & ev_ok).tolist()
+    limit_on = inp.ev_power_max_w - inp.ev_power_hysteresis_w * 1.0
+    limit_off = inp.ev_power_max_w - inp.ev_power_hysteresis_w * 0.0
+    below_on = (inp.wheel_power_w < limit_on).tolist()
+    below_off = (inp.wheel_power_w < limit_off).tolist()
+    charge_here = (inp.charge_at_rest & inp.standstill).tolist()
+    must_start = (inp.traction & ~ev_ok).tolist()
+    power = inp.power_w[d].tolist()
+    breakpoints = inp.rear_share_soc_frac.tolist()
+    on, latch, timer = False, False, float("inf")
+    out = []
+    for t, (dt, traction) in enumerate(zip(inp.dt_s.tolist(), inp.traction.tolist(), strict=True)):
+        latch = soc < inp.soc_charge_on_frac or (latch and soc <= inp.soc_charge_off_frac)
+        must = must_start[t]
+        if traction:
+            below = below_on[t] if on else below_off[t]
+            want = not (below and ev_allowed[t] and soc > inp.soc_ev_min_frac and not latch)
+        else:
+            want = latch and charge_here[t]
+        stay_on = on and timer < inp.min_on_s
+        stay_off = not on and timer < inp.min_off_s and not must
+        new = bool((want or stay_on or must) and not stay_off)
+        timer = dt if new != on else timer + dt
+        on = new
+        option = (1 if latch else 2 + _count_below(breakpoints, soc)) if on else 0
+        out.append(option)
+        soc = soc + pack.soc_change(power[t][option], soc, dt)
+    return out
+
+
+def _count_below(breakpoints: list[float], soc: float) -> int:
+    """``np.searchsorted(breakpoints, soc)``: the same binary search (NaN sorts last)."""
+    return len(breakpoints) if soc != soc else bisect.bisect_left(breakpoints, soc)
+
+
+@dataclass(frozen=True)
+class _PackCurves:
+    """One design's row of a `PackTable` as Python floats, for `_rule_machine`."""
+
+    soc_grid: list[float]
+    voc_v: list[float]
+    r_dis_ohm: list[float]
+    r_chg_ohm: list[float]
+    capacity_c: float
+    coulombic_frac: float
+
+    @classmethod
+    def of(cls, table: PackTable, d: int) -> _PackCurves:
+        """Design `d` of `table`."""
+        return cls(
+            table.soc_grid.tolist(),
+            table.voc_v[d].tolist(),
+            table.r_dis_ohm[d].tolist(),
+            table.r_chg_ohm[d].tolist(),
+            float(table.capacity_c[d]),
+            float(table.coulombic_frac[d]),
+        )
+
+    def soc_change(self, power_w: float, soc: float, dt_s: float) -> float:
+        """`PackTable.soc_change` of this design: each expression as there, in the same
+        order (only the branch `np.where` would keep is evaluated)."""
+        grid = self.soc_grid
+        i = min(max(bisect.bisect_right(grid, soc) - 1, 0), len(grid) - 2)
+        lo, hi = grid[i], grid[i + 1]
+        w = min(max((soc - lo) / (hi - lo), 0.0), 1.0)
+        voc = (1 - w) * self.voc_v[i] + w * self.voc_v[i + 1]
+        r_ohm = self.r_chg_ohm if power_w < 0.0 else self.r_dis_ohm
+        r = (1 - w) * r_ohm[i] + w * r_ohm[i + 1]
+        disc = voc * voc - 4.0 * r * power_w
+        if disc >= 0.0:
+            current = 2.0 * power_w / (voc + math.sqrt(max(disc, 0.0)))
+        else:
+            current = voc / (2.0 * r)
+        moved = self.coulombic_frac * current if current < 0.0 else current
+        return -moved * dt_s / self.capacity_c
