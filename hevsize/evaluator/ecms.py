@@ -89,7 +89,7 @@ def choose(sets: list[CandidateSet], s_per_step: FloatArray) -> list[IntArray]:
 
 
 def _picked(values: FloatArray, choice: IntArray) -> FloatArray:
-    return np.take_along_axis(values, choice[:, np.newaxis], axis=1)[:, 0]
+    return values[np.arange(choice.size), choice]
 
 
 def net_charge_c(sets: list[CandidateSet], choices: list[IntArray], weight: FloatArray) -> float:
@@ -120,6 +120,26 @@ def step_charge_c(
     for c, k in zip(sets, choices, strict=True):
         out[c.index] = _picked(c.battery.charge_rate_a, k) * c.dt_s[:, 0]
     return out * weight
+
+
+#: Steps per block of `_least_cost`: the cost temporaries of a block (x the candidates,
+#: a few hundred) stay in the processor cache instead of streaming through memory.
+_ROW_BLOCK = 128
+
+
+def _least_cost(c: CandidateSet, rows: IntArray, s: float) -> IntArray:
+    """`choose` at scalar ``s`` on the set's steps `rows` (sorted): the same cost, element
+    for element, and the same argmin, computed a block of steps at a time."""
+    whole = rows.size == c.index.size
+    fuel, chem, penalty = c.fuel_power_w, c.battery.chemical_power_w, c.penalty_w
+    out = np.empty(rows.size, dtype=np.intp)
+    for start in range(0, rows.size, _ROW_BLOCK):
+        block = slice(start, start + _ROW_BLOCK) if whole else rows[start : start + _ROW_BLOCK]
+        cost = s * chem[block]
+        np.add(fuel[block], cost, out=cost)
+        np.add(cost, penalty[block], out=cost)
+        out[start : start + _ROW_BLOCK] = np.argmin(cost, axis=1)
+    return out
 
 
 class ChoiceCache:
@@ -166,10 +186,7 @@ class ChoiceCache:
                 pick[rows] = lo[rows]
                 rows = rows[lo[rows] != hi[rows]]
             if rows.size:
-                cost = (
-                    c.fuel_power_w[rows] + s * c.battery.chemical_power_w[rows] + c.penalty_w[rows]
-                )
-                pick[rows] = np.argmin(cost, axis=1)
+                pick[rows] = _least_cost(c, rows, s)
                 self.rows_evaluated += rows.size
             out.append(pick)
         self.memo[s] = out
