@@ -13,7 +13,7 @@ from hevsize.evaluator.audit import EnergyAudit, energy_audit
 from hevsize.evaluator.axes import COST_FIELDS
 from hevsize.evaluator.battery_path import BatteryTrace, battery_trace
 from hevsize.evaluator.candidates import CandidateSet
-from hevsize.evaluator.limits import Repair, enforce_battery_limits
+from hevsize.evaluator.limits import Repair, Tracer, enforce_battery_limits
 from hevsize.evaluator.paths import Powertrain, Steps
 from hevsize.evaluator.points import Mode, OperatingPoints, scatter_points
 from hevsize.evaluator.results import CycleResult, UnmetDemand, UnmetDemandError
@@ -76,6 +76,21 @@ def trace(pt: Powertrain, power_w: np.ndarray, steps: Steps, soc0: float) -> Bat
         power_w,
         np.ones(power_w.size, bool),
     )
+
+
+def battery_tracer(pt: Powertrain, steps: Steps, soc0: float, start_energy_j: float) -> Tracer:
+    """Terminal power (`terminal_power_w`) and battery trace (`trace`) of chosen points,
+    the last points traced remembered: `limits.enforce_battery_limits` traces the points
+    it returns, and its callers trace them once more."""
+    last: list[tuple[OperatingPoints, tuple[np.ndarray, BatteryTrace]]] = []
+
+    def tracer(points: OperatingPoints) -> tuple[np.ndarray, BatteryTrace]:
+        if not last or last[0][0] is not points:
+            power = terminal_power_w(pt, points, steps, start_energy_j)
+            last[:] = [(points, (power, trace(pt, power, steps, soc0)))]
+        return last[0][1]
+
+    return tracer
 
 
 def delta_charge_c(pt: Powertrain, tr: BatteryTrace) -> float:
@@ -141,11 +156,7 @@ def assemble(
     """Battery limits at the actual SOC (`limits.enforce_battery_limits`), battery trace,
     audit and summary of the chosen points."""
     veh = pt.vehicle
-
-    def tracer(p: OperatingPoints) -> tuple[np.ndarray, BatteryTrace]:
-        power = terminal_power_w(pt, p, steps, start_energy_j)
-        return power, trace(pt, power, steps, soc0)
-
+    tracer = battery_tracer(pt, steps, soc0, start_energy_j)
     points, passes = enforce_battery_limits(pt, steps, points, tracer, rescale)
     diagnostics = {**(diagnostics or {}), "battery_limit_passes": passes}
     _, tr = tracer(points)

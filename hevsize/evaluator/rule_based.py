@@ -28,8 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from hevsize.evaluator.assemble import delta_charge_c, terminal_power_w, trace
-from hevsize.evaluator.battery_path import BatteryTrace
+from hevsize.evaluator.assemble import battery_tracer, delta_charge_c
 from hevsize.evaluator.blocks import engine_block, ev_block, series_block, standstill_block
 from hevsize.evaluator.braking import braking_block
 from hevsize.evaluator.candidates import (
@@ -252,9 +251,7 @@ def run_rule_based(
         return stacked.take(choice), diagnostics
     table = PackTable.from_packs([pack])
 
-    def tracer(p: OperatingPoints) -> tuple[np.ndarray, BatteryTrace]:
-        power = terminal_power_w(pt, p, steps, start_energy_j)
-        return power, trace(pt, power, steps, soc0)
+    tracer = battery_tracer(pt, steps, soc0, start_energy_j)
 
     def run(offset: float) -> tuple[OperatingPoints, float]:
         """Rules with thresholds shifted by `offset`, within the battery limits (as
