@@ -125,20 +125,29 @@ def step_charge_c(
 #: Steps per block of `_least_cost`: the cost temporaries of a block (x the candidates,
 #: a few hundred) stay in the processor cache instead of streaming through memory.
 _ROW_BLOCK = 128
+#: Share of a block's steps asked for above which `_least_cost` evaluates the whole block
+#: (slices) rather than copying out the rows asked for [-].
+_DENSE_BLOCK_FRAC = 0.5
 
 
 def _least_cost(c: CandidateSet, rows: IntArray, s: float) -> IntArray:
     """`choose` at scalar ``s`` on the set's steps `rows` (sorted): the same cost, element
-    for element, and the same argmin, computed a block of steps at a time."""
-    whole = rows.size == c.index.size
+    for element, and the same argmin, computed a block of consecutive steps at a time."""
     fuel, chem, penalty = c.fuel_power_w, c.battery.chemical_power_w, c.penalty_w
     out = np.empty(rows.size, dtype=np.intp)
-    for start in range(0, rows.size, _ROW_BLOCK):
-        block = slice(start, start + _ROW_BLOCK) if whole else rows[start : start + _ROW_BLOCK]
-        cost = s * chem[block]
-        np.add(fuel[block], cost, out=cost)
-        np.add(cost, penalty[block], out=cost)
-        out[start : start + _ROW_BLOCK] = np.argmin(cost, axis=1)
+    starts = range(0, c.index.size, _ROW_BLOCK)
+    bounds = np.searchsorted(rows, [*starts, c.index.size]).tolist()
+    for start, first, end in zip(starts, bounds[:-1], bounds[1:], strict=True):
+        asked = rows[first:end]
+        stop = min(start + _ROW_BLOCK, c.index.size)
+        dense = asked.size > _DENSE_BLOCK_FRAC * (stop - start)
+        block = slice(start, stop) if dense else asked
+        if asked.size:
+            cost = s * chem[block]
+            np.add(fuel[block], cost, out=cost)
+            np.add(cost, penalty[block], out=cost)
+            least = np.argmin(cost, axis=1)
+            out[first:end] = least[asked - start] if dense else least
     return out
 
 

@@ -96,9 +96,14 @@ class RuleBasedParams:
             raise ValueError("the charge latch needs off > on (hysteresis)")
 
 
+def _meets_demand(points: OperatingPoints, speed: np.ndarray) -> NDArray[np.bool_]:
+    """Feasible and delivering the demand (a deficit below 1 W)."""
+    return np.asarray(points["feasible"]) & (points["deficit_force_n"] * speed <= 1.0)
+
+
 def _best(points: OperatingPoints, speed: np.ndarray, prefer_first: bool) -> IntArray:
     """Per step: the first feasible column meeting the demand, else the least costly."""
-    ok = np.asarray(points["feasible"]) & (points["deficit_force_n"] * speed <= 1.0)
+    ok = _meets_demand(points, speed)
     cost = (
         points["battery_power_w"]
         + np.where(ok, 0.0, INFEASIBLE_COST_W)
@@ -110,10 +115,15 @@ def _best(points: OperatingPoints, speed: np.ndarray, prefer_first: bool) -> Int
 
 
 def _ev_option(pt: Powertrain, s: Steps) -> OperatingPoints:
-    """EV: rear alone if it can, else the AWD split of least battery power."""
+    """EV: rear alone if it can, else the AWD split of least battery power.
+
+    With a rear axle, the first column (rear alone) is evaluated on every step and the
+    whole grid only on the steps where it does not meet the demand: elsewhere `_best`
+    picks it anyway, and the block is elementwise, so the numbers are the same."""
     veh, grid = pt.vehicle, CandidateGrid()
+    n = s.force_n.shape[0]
     if pt.arch is Architecture.p4:
-        return ev_block(pt, s, 0.0, 0).take(np.zeros(s.force_n.shape[0], np.intp))
+        return ev_block(pt, s, 0.0, 0).take(np.zeros(n, np.intp))
     shares = np.asarray(grid.front_share_frac)
     if veh.rear_axle is None:
         shares = np.ones(1)
@@ -123,8 +133,19 @@ def _ev_option(pt: Powertrain, s: Steps) -> OperatingPoints:
     if veh.p2_motor is not None:
         gears = pt.gearbox.gear_numbers
         shares, gear = np.repeat(shares, gears.size), np.tile(gears, shares.size)
-    points = ev_block(pt, s, shares, np.where(shares == 0.0, 0, gear))
-    return points.take(_best(points, s.speed_m_per_s, True))
+    gears_of = np.where(shares == 0.0, 0, gear)
+    if veh.rear_axle is None or shares.size == 1:
+        points = ev_block(pt, s, shares, gears_of)
+        return points.take(_best(points, s.speed_m_per_s, True))
+    rear_alone = ev_block(pt, s, shares[:1], gears_of[:1])
+    rest = np.flatnonzero(~_meets_demand(rear_alone, s.speed_m_per_s)[:, 0])
+    chosen = rear_alone.take(np.zeros(n, np.intp))
+    if not rest.size:
+        return chosen
+    sub = s.subset(rest)
+    points = ev_block(pt, sub, shares, gears_of)
+    best = points.take(_best(points, sub.speed_m_per_s, True))
+    return scatter_points((n,), [(np.arange(n), chosen), (rest, best)])
 
 
 def _engine_option(
@@ -151,10 +172,10 @@ def _engine_option(
     frac = np.clip((t_in + pt.engine_aux_power_w() / w_e) / wot, *band)
     both = engine_block(pt, s, share, gear[:, None], frac[:, None], engine_only=False)
     both = both.take(np.zeros(gear.size, np.intp))
-    use = np.asarray(both["feasible"]) & (
-        both["deficit_force_n"] <= alone.take(gear - 1)["deficit_force_n"] + 1e-9
-    )
     picked = alone.take(gear - 1)
+    use = np.asarray(both["feasible"]) & (
+        both["deficit_force_n"] <= picked["deficit_force_n"] + 1e-9
+    )
     return OperatingPoints({n: np.where(use, both[n], picked[n]) for n in both.arrays})
 
 
