@@ -37,6 +37,7 @@ from hevsize.sizing.rules import ConsumptionFigures, Infeasibility
 from hevsize.sizing.targets import DesignTargets
 from hevsize.sizing.trace import NullTrace, Trace, TraceEntry
 from hevsize.sizing.verify import TargetCheck, verify
+from hevsize.units import KWH_TO_J
 from hevsize.vehicle import Vehicle
 
 #: Relative change of the cycle figures below which the outer loop stops [-].
@@ -218,7 +219,8 @@ def _fit_problems(targets: DesignTargets, design: Design) -> list[Infeasibility]
         Infeasibility(
             "battery_cannot_fit",
             "ev_range" if targets.ev_range else "",
-            f"the pack needs {pack.energy_j / 3.6e6:.1f} kWh; at most {limit / 3.6e6:.1f} kWh fits",
+            f"the pack needs {pack.energy_j / KWH_TO_J:.1f} kWh; "
+            f"at most {limit / KWH_TO_J:.1f} kWh fits",
             limit,
             "J",
         )

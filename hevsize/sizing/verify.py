@@ -27,6 +27,7 @@ from hevsize.performance.forces import electric_power_available_w
 from hevsize.sizing import cycles as cy
 from hevsize.sizing.components import Design
 from hevsize.sizing.targets import TARGET_SENSES, DesignTargets, GradeTarget
+from hevsize.units import KPH_TO_M_PER_S, WH_TO_J
 from hevsize.vehicle import Architecture, Vehicle
 
 #: SI unit of each target's value.
@@ -211,7 +212,7 @@ def check_ev_range(design: Design, targets: DesignTargets) -> tuple[float, str]:
     if run.fuel_kg > 1e-3:
         note += f"; blended: {run.fuel_kg:.2f} kg fuel"
     if run.unmet_energy_j > 1.0:
-        note += f"; unmet demand {run.unmet_energy_j / 3600:.0f} Wh"
+        note += f"; unmet demand {run.unmet_energy_j / WH_TO_J:.0f} Wh"
     return run.range_m, note
 
 
@@ -252,7 +253,7 @@ def _budget_note(result: cy.Consumption) -> str:
     if result.utility_factor_frac > 0.0:
         note = f"UF-weighted CD/CS (UF {result.utility_factor_frac:.2f})"
     if result.unmet_energy_j > 1.0:
-        note += f"; unmet demand {result.unmet_energy_j / 3600:.0f} Wh"
+        note += f"; unmet demand {result.unmet_energy_j / WH_TO_J:.0f} Wh"
     return note
 
 
@@ -288,7 +289,8 @@ def target_value(targets: DesignTargets, name: str) -> tuple[float, str]:
         grade = t.grade_sustained if name == "grade_sustained" else t.grade_peak
         assert grade is not None
         mass = "gross" if grade.loaded else "test"
-        label = f"{name.replace('_', ' ')} at {grade.speed_m_per_s * 3.6:.0f} km/h, {mass} mass"
+        speed_kph = grade.speed_m_per_s / KPH_TO_M_PER_S
+        label = f"{name.replace('_', ' ')} at {speed_kph:.0f} km/h, {mass} mass"
         return grade.grade_frac, label
     if name == "start_grade":
         assert t.start_grade_frac is not None
