@@ -313,10 +313,13 @@ def parallel_cost_fields(
     looked up only at feasible candidates: an infeasible one gets battery power 0 (a
     strategy masks it with `INFEASIBLE_COST_W`, so among candidates that are all infeasible
     the choice rests on fuel and deficit).
+
+    Layout (`hevsize.evaluator.axes.AxisBlock`): steps ``(k, 1, 1, 1)``, shares
+    ``(1, S, 1, 1)``, gears ``(1, 1, G, 1)``, levels ``(1, 1, 1, L)``.
     """
     veh, gb, eng, r = pt.vehicle, pt.gearbox, pt.engine, s.tyre_radius_m
     p2, p2r = veh.p2_motor, veh.p2_ratio
-    assert p2 is not None
+    assert p2 is not None and np.ndim(s.force_n) == 4
     share = np.asarray(front_share, dtype=float)
     gears = np.asarray(gear)
     f_front, ww, w_in, t_in, w_e, t_aux = _coupled(pt, s, share, gear)
