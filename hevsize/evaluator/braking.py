@@ -23,16 +23,27 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from hevsize.evaluator.blocks import _battery_power, _finish, idle_engine_fields
-from hevsize.evaluator.paths import FloatArray, Powertrain, Steps, eaxle_point, machine_power
+from hevsize.evaluator.paths import (
+    BoolArray,
+    FloatArray,
+    Powertrain,
+    Steps,
+    eaxle_point,
+    machine_power,
+)
 from hevsize.evaluator.points import Mode, OperatingPoints
 from hevsize.vehicle import ElectricAxle
 
+IntArray = NDArray[np.int64]
+
 _BISECTION_STEPS = 40
-#: Bisection steps resolved per array pass (`_BISECTION_STEPS` is a multiple of it).
-_RADIX_BITS = 8
+#: The bisection midpoints are multiples of this [-] (exact in binary).
+_UNIT = 2.0**-_BISECTION_STEPS
+#: Bisection steps taken at once on a uniform grid of scales (`_grid_round`).
+_GRID_BITS = 8
 
 
 def _axle_capacity_n(axle: ElectricAxle | None, wheel_speed: FloatArray, r_m: float) -> FloatArray:
@@ -65,6 +76,20 @@ def _p2_capacity(
     return gears[best], cap[np.arange(cap.shape[0]), best]
 
 
+def _p2_regen(
+    pt: Powertrain, s: Steps, front_n: FloatArray, gear: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """P2 speed [rad/s], torque [N m] and electrical power [W] regenerating a front force
+    (<= 0) through the gearbox in `gear`."""
+    veh, gb, ww = pt.vehicle, pt.gearbox, s.wheel_speed_rad_per_s
+    assert veh.p2_motor is not None
+    t_in = gb.input_torque_n_m(front_n * s.tyre_radius_m, ww, gear)
+    w_p2 = veh.p2_ratio * gb.input_speed_rad_per_s(ww, gear)
+    t_p2 = t_in / veh.p2_ratio
+    power, _ = machine_power(veh.p2_motor, w_p2, t_p2)
+    return w_p2, t_p2, power
+
+
 def _regen_fields(
     pt: Powertrain, s: Steps, front_n: FloatArray, rear_n: FloatArray, gear: ArrayLike
 ) -> dict[str, Any]:
@@ -81,16 +106,12 @@ def _regen_fields(
             rear_force_n=p.force_n,
         )
     if veh.p2_motor is not None:
-        gb = pt.gearbox
-        t_in = gb.input_torque_n_m(front_n * r, ww, gear)
-        w_p2 = veh.p2_ratio * gb.input_speed_rad_per_s(ww, gear)
-        t_p2 = t_in / veh.p2_ratio
-        power, _ = machine_power(veh.p2_motor, w_p2, t_p2)
+        w_p2, t_p2, power = _p2_regen(pt, s, front_n, gear)
         fields.update(
             p2_speed_rad_per_s=w_p2,
             p2_torque_n_m=t_p2,
             p2_electrical_power_w=power,
-            gearbox_loss_w=gb.loss_power_w(front_n * r, ww, gear),
+            gearbox_loss_w=pt.gearbox.loss_power_w(front_n * r, ww, gear),
             front_force_n=front_n,
         )
     elif veh.front_axle is not None:
@@ -103,6 +124,13 @@ def _regen_fields(
             front_force_n=p.force_n,
         )
     return fields
+
+
+def _axle_draws_more(axle: ElectricAxle, s: Steps, force_n: FloatArray) -> BoolArray:
+    """Where the e-axle draws more electrical power at `force_n` than at zero force."""
+    ww, r = s.wheel_speed_rad_per_s, s.tyre_radius_m
+    regen = eaxle_point(axle, force_n, ww, r).electrical_power_w
+    return np.asarray(regen > eaxle_point(axle, np.zeros_like(force_n), ww, r).electrical_power_w)
 
 
 def _regen_targets(pt: Powertrain, s: Steps) -> tuple[FloatArray, FloatArray, Any]:
@@ -125,17 +153,108 @@ def _regen_targets(pt: Powertrain, s: Steps) -> tuple[FloatArray, FloatArray, An
     # wheels at zero force; the P2 in neutral, at rest, drawing nothing).
     if not np.any(allowed):
         return front, rear, np.zeros(ww.shape, dtype=np.intp) if veh.p2_motor else gear
-    regen = _regen_fields(pt, s, front, rear, gear)
-    idle = _regen_fields(pt, s, np.zeros_like(front), np.zeros_like(rear), gear)
-    front_name = "p2" if veh.p2_motor is not None else "front_machine"
-    for name, force in ((front_name, front), ("rear_machine", rear)):
-        key = f"{name}_electrical_power_w"
-        if key in regen:
-            without = 0.0 if name == "p2" else np.asarray(idle[key])
-            force[np.asarray(regen[key]) > without] = 0.0
+    if veh.p2_motor is not None:
+        front[_p2_regen(pt, s, front, gear)[2] > 0.0] = 0.0
+    elif veh.front_axle is not None:
+        front[_axle_draws_more(veh.front_axle, s, front)] = 0.0
+    if veh.rear_axle is not None:
+        rear[_axle_draws_more(veh.rear_axle, s, rear)] = 0.0
     if veh.p2_motor is not None:
         gear = np.where(front < 0.0, gear, 0)
     return front, rear, gear
+
+
+def _regen_power(
+    pt: Powertrain, s: Steps, front_n: FloatArray, rear_n: FloatArray, gear: ArrayLike
+) -> FloatArray:
+    """Terminal power [W] of `_regen_fields` (`blocks._battery_power` of its fields), without
+    the fields the battery does not see (losses, speeds, torques)."""
+    veh, ww, r = pt.vehicle, s.wheel_speed_rad_per_s, s.tyre_radius_m
+    fields: dict[str, Any] = {}
+    if veh.rear_axle is not None:
+        p = eaxle_point(veh.rear_axle, rear_n, ww, r)
+        fields["rear_machine_electrical_power_w"] = p.electrical_power_w
+    if veh.p2_motor is not None:
+        fields["p2_electrical_power_w"] = _p2_regen(pt, s, front_n, gear)[2]
+    elif veh.front_axle is not None:
+        p = eaxle_point(veh.front_axle, front_n, ww, r)
+        fields["front_machine_electrical_power_w"] = p.electrical_power_w
+    return _battery_power(pt, fields)
+
+
+def _grid_round(
+    pt: Powertrain,
+    s: Steps,
+    front: FloatArray,
+    rear: FloatArray,
+    gear: ArrayLike,
+    limit: FloatArray,
+) -> tuple[IntArray, FloatArray, FloatArray]:
+    """The first `_GRID_BITS` bisection steps from one pass over the scales ``j / 2**bits``
+    (``j = 0..2**bits``, the midpoints these steps could visit and both ends): the lower
+    end of the bracket they leave [units of ``2**-_BISECTION_STEPS``] and the terminal power
+    at both ends of it [W]."""
+    n, k = 2**_GRID_BITS, front.size
+    grid = np.arange(n + 1) / n
+    gear_col = np.asarray(gear)[:, np.newaxis]
+    power = _regen_power(pt, s, grid * front[:, np.newaxis], grid * rear[:, np.newaxis], gear_col)
+    ok = power >= limit[:, np.newaxis]
+    rows, index, half = np.arange(k), np.zeros(k, np.intp), n // 2
+    while half:
+        index = np.where(ok[rows, index + half], index + half, index)
+        half //= 2
+    lo = index.astype(np.int64) << (_BISECTION_STEPS - _GRID_BITS)
+    return lo, power[rows, index], power[rows, index + 1]
+
+
+def _guess(
+    lo: IntArray, depth: IntArray, p_lo: FloatArray, p_hi: FloatArray, limit: FloatArray
+) -> IntArray:
+    """Regula falsi guess of the bisection result in its bracket ``[lo, lo + 2**(40 -
+    depth))`` [units of ``2**-_BISECTION_STEPS``] from the terminal powers at its ends [W]."""
+    width = np.int64(1) << (_BISECTION_STEPS - depth)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        frac = (p_lo - limit) / (p_lo - p_hi)
+    # Scales 0 and 1 are never midpoints, so their decisions may not bracket the result.
+    frac = np.where(p_hi >= limit, 1.0, np.where(p_lo >= limit, frac, 0.0))
+    frac = np.clip(np.where(np.isfinite(frac), frac, 0.0), 0.0, 1.0)
+    return lo + np.minimum(np.floor(frac * width).astype(np.int64), width - 1)
+
+
+def _path_midpoints(guess: IntArray, depth: IntArray) -> tuple[IntArray, IntArray, BoolArray]:
+    """The midpoints [units of ``2**-_BISECTION_STEPS``] that bisection from `depth` steps
+    visits on its way to `guess`, the decision expected at each (1: ``lo = mid``) and which
+    columns are steps (rows have ``_BISECTION_STEPS - depth`` of them)."""
+    left = _BISECTION_STEPS - depth[:, np.newaxis]
+    shift = left - 1 - np.arange(int(np.max(_BISECTION_STEPS - depth)))
+    valid = shift >= 0
+    shift = np.maximum(shift, 0)
+    q = guess[:, np.newaxis]
+    mid = ((q >> (shift + 1)) << (shift + 1)) + (np.int64(1) << shift)
+    return np.where(valid, mid, q), (q >> shift) & 1, valid
+
+
+def _follow(
+    first: IntArray,
+    ok: BoolArray,
+    power: FloatArray,
+    mid: IntArray,
+    depth: IntArray,
+    p_lo: FloatArray,
+    p_hi: FloatArray,
+) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
+    """Bisection along the checked path (`_path_midpoints`, decisions `ok`, terminal powers
+    `power` [W]) up to and including column `first`: the lower end of the bracket left
+    [units of ``2**-_BISECTION_STEPS``], its depth and the powers at its ends [W]."""
+    rows, columns = np.arange(ok.shape[0]), np.arange(ok.shape[1])
+    taken = columns <= first[:, np.newaxis]
+    last_ok = np.max(np.where(taken & ok, columns, -1), axis=1)
+    last_no = np.max(np.where(taken & ~ok, columns, -1), axis=1)
+    p_lo = np.where(last_ok >= 0, power[rows, np.maximum(last_ok, 0)], p_lo)
+    p_hi = np.where(last_no >= 0, power[rows, np.maximum(last_no, 0)], p_hi)
+    at = mid[rows, first]
+    step = np.int64(1) << (_BISECTION_STEPS - depth - 1 - first)
+    return np.where(ok[rows, first], at, at - step), depth + first + 1, p_lo, p_hi
 
 
 def _bisect_scale(
@@ -149,28 +268,55 @@ def _bisect_scale(
     """Largest regeneration scale in [0, 1] keeping the terminal power at or above `limit`:
     `_BISECTION_STEPS` bisection steps (column steps `s`, one row per step).
 
-    The result is that of the plain bisection bit for bit, in fewer array passes: each
-    round evaluates all ``2**_RADIX_BITS - 1`` midpoints the next `_RADIX_BITS` steps could
-    visit (exact dyadic numbers), then walks the bisection path through them.
+    The result is that of the plain bisection bit for bit, in a few array passes. The
+    midpoints of bisection on [0, 1] are exact dyadic numbers ``m 2**-40``, and its result
+    is fixed by the decisions at the midpoints it visits. So: `_grid_round` takes the first
+    steps at once; then a guess of the result (regula falsi on the bracket left, the power
+    being piecewise linear in the scale) is checked by evaluating, in one pass, every
+    midpoint bisection visits on the way to it. Where all decisions agree the guess is the
+    result; elsewhere bisection is followed up to the first disagreement, which gives a
+    smaller bracket and the next guess (at least one step per pass, typically all).
     """
-    n, k = 2**_RADIX_BITS, front.size
-    j = np.arange(1, n)
-    rows = np.arange(k)
-    lo, width = np.zeros(k), 1.0
+    lo, p_lo, p_hi = _grid_round(pt, s, front, rear, gear, limit)
+    depth = np.full(front.size, _GRID_BITS)
+    result = np.zeros(front.size, np.int64)
+    todo = np.arange(front.size)
     gear_col = np.asarray(gear)[:, np.newaxis]
-    for _ in range(_BISECTION_STEPS // _RADIX_BITS):
-        step = width / n
-        grid = lo[:, np.newaxis] + j * step
-        fields = _regen_fields(
-            pt, s, grid * front[:, np.newaxis], grid * rear[:, np.newaxis], gear_col
+    while todo.size:
+        guess = _guess(lo, depth, p_lo, p_hi, limit[todo])
+        mid, expected, valid = _path_midpoints(guess, depth)
+        scale = mid * _UNIT
+        power = _regen_power(
+            pt,
+            s.subset(todo),
+            scale * front[todo, np.newaxis],
+            scale * rear[todo, np.newaxis],
+            gear_col[todo],
         )
-        ok = _battery_power(pt, fields) >= limit[:, np.newaxis]
-        index, half = np.zeros(k, np.intp), n // 2
-        while half:
-            index = np.where(ok[rows, index + half - 1], index + half, index)
-            half //= 2
-        lo, width = lo + index * step, step
-    return lo
+        ok = power >= limit[todo, np.newaxis]
+        wrong = valid & (ok != (expected == 1))
+        agree = ~np.any(wrong, axis=1)
+        result[todo[agree]] = guess[agree]
+        first = np.argmax(wrong, axis=1)
+        lo, depth, p_lo, p_hi = _follow(first, ok, power, mid, depth, p_lo, p_hi)
+        # A disagreement at the last step leaves the result itself.
+        last = ~agree & (depth == _BISECTION_STEPS)
+        result[todo[last]] = lo[last]
+        keep = ~agree & ~last
+        todo, lo, depth, p_lo, p_hi = todo[keep], lo[keep], depth[keep], p_lo[keep], p_hi[keep]
+    return np.asarray(result * _UNIT, dtype=float)
+
+
+def _with_rows(
+    fields: dict[str, Any], rows: IntArray, part: dict[str, Any], shape: tuple[int, ...]
+) -> dict[str, Any]:
+    """`fields` (of `shape`) with the values at `rows` replaced by those of `part`."""
+    out = dict(fields)
+    for name, values in part.items():
+        full = np.array(np.broadcast_to(fields[name], shape))
+        full[rows] = values
+        out[name] = full
+    return out
 
 
 def braking_block(
@@ -182,12 +328,17 @@ def braking_block(
     base = idle_engine_fields(pt, s, engine_idle)
     limit = np.broadcast_to(np.asarray(charge_limit_w, dtype=float), front.shape)
     scale = np.ones_like(front)
-    over = _battery_power(pt, _regen_fields(pt, s, front, rear, gear)) < limit
+    regen = _regen_fields(pt, s, front, rear, gear)
+    over = _battery_power(pt, regen) < limit
     if np.any(over):
         rows = np.flatnonzero(over)
         g_o = np.broadcast_to(gear, front.shape)[rows]
         scale[rows] = _bisect_scale(pt, s.subset(rows), front[rows], rear[rows], g_o, limit[rows])
-    fields = {**base, **_regen_fields(pt, s, scale * front, scale * rear, gear)}
+        # Only the scaled steps change (the fields are elementwise): re-evaluate them alone.
+        f_o, r_o = scale[rows] * front[rows], scale[rows] * rear[rows]
+        scaled = _regen_fields(pt, s.subset(rows, column=False), f_o, r_o, g_o)
+        regen = _with_rows(regen, rows, scaled, front.shape)
+    fields = {**base, **regen}
     fields["friction_brake_force_n"] = s.force_n - scale * (front + rear)
     fields["mode"] = Mode.braking
     return _finish(pt, s, fields)
