@@ -16,8 +16,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from hevsize.components.battery import AH_TO_C, BatteryPack
+from hevsize.components.battery import _LIMIT_RTOL, AH_TO_C, BatteryPack
 from hevsize.evaluator.paths import BoolArray, FloatArray
 from hevsize.evaluator.recurrence import soc_recurrence
 
@@ -47,28 +48,62 @@ def at_reference(
         zero = np.zeros_like(power_w)
         return ReferenceBattery(zero, zero, np.abs(power_w) <= 1e-9)
     current, feasible = _current_at(pack, power_w, soc_frac)
-    voc = float(pack.voc_v(soc_frac))
+    chemical = float(pack.voc_v(soc_frac)) * current
+    # The current array becomes the charge rate (in place: fresh memory is the cost).
     eta = pack.cell.coulombic_efficiency_frac
-    return ReferenceBattery(
-        voc * current, np.where(current < 0.0, eta * current, current), feasible
-    )
+    rate = np.multiply(current, eta, out=current, where=current < 0.0)
+    return ReferenceBattery(chemical, rate, feasible)
+
+
+def _by_resistance(
+    factor_charge: ArrayLike,
+    factor_discharge: ArrayLike,
+    values: FloatArray,
+    charging: BoolArray,
+    out: FloatArray | None = None,
+) -> FloatArray:
+    """``factor * values`` with the charge factor where `charging`, else the discharge one,
+    into `out` if given (the candidate arrays are large: fresh memory is the cost)."""
+    out = np.multiply(factor_discharge, values, out=np.empty(values.shape) if out is None else out)
+    np.multiply(factor_charge, values, out=out, where=charging)
+    return out
 
 
 def _current_at(
     pack: BatteryPack, power_w: FloatArray, soc_frac: float
 ) -> tuple[FloatArray, BoolArray]:
-    """`BatteryPack.current_a` at one SOC: the same expressions with ``Voc`` and both
-    resistances evaluated once instead of once per candidate (bit-identical results)."""
+    """`BatteryPack.current_a` at one SOC: the same expressions, elementwise, with ``Voc``
+    and both resistances evaluated once instead of once per candidate, ``4 R`` and
+    ``Voc / (2 R)`` once per resistance, and the temporaries computed in place (so the
+    results are bit-identical).
+
+    Feasibility is `BatteryPack._within_limits` written in place, ``-I <= I_chg`` as the
+    equivalent ``I >= -I_chg``.
+    """
+    power_w = np.asarray(power_w, dtype=float)
     soc = np.asarray(soc_frac, dtype=float)
     voc = pack.voc_v(soc)
-    charging = power_w < 0.0
-    r = np.where(charging, pack.resistance_ohm(soc, True), pack.resistance_ohm(soc, False))
-    discriminant = voc**2 - 4.0 * r * power_w
-    real = discriminant >= 0.0
-    current = np.where(
-        real, 2.0 * power_w / (voc + np.sqrt(np.maximum(discriminant, 0.0))), voc / (2.0 * r)
-    )
-    return current, real & pack._within_limits(current, voc, r)
+    r_chg, r_dis = pack.resistance_ohm(soc, True), pack.resistance_ohm(soc, False)
+    charging = np.asarray(power_w < 0.0)
+    work = _by_resistance(4.0 * r_chg, 4.0 * r_dis, power_w, charging)
+    discriminant = np.subtract(voc**2, work, out=work)
+    real = np.greater_equal(discriminant, 0.0, out=np.empty(power_w.shape, dtype=bool))
+    root = np.sqrt(np.maximum(discriminant, 0.0, out=work), out=work)
+    current = np.multiply(2.0, power_w, out=np.empty(power_w.shape))
+    current /= np.add(voc, root, out=root)
+    if not np.all(real):
+        at_max = np.where(charging, voc / (2.0 * r_chg), voc / (2.0 * r_dis))
+        np.copyto(current, at_max, where=~real)
+    cell, tol = pack.cell, 1.0 + _LIMIT_RTOL
+    i_max = cell.max_discharge_current_a * pack.n_parallel * tol
+    feasible = np.less_equal(current, i_max, out=np.empty(power_w.shape, dtype=bool))
+    feasible &= real
+    test = np.greater_equal(current, -(cell.max_charge_current_a * pack.n_parallel * tol), out=real)
+    feasible &= test
+    v_t = np.subtract(voc, _by_resistance(r_chg, r_dis, current, charging, out=work), out=work)
+    feasible &= np.greater_equal(v_t, cell.min_voltage_v * pack.n_series / tol, out=test)
+    feasible &= np.less_equal(v_t, cell.max_voltage_v * pack.n_series * tol, out=test)
+    return current, feasible
 
 
 @dataclass(frozen=True)
@@ -102,11 +137,28 @@ class BatteryTrace:
     feasible: BoolArray
 
 
+def _current(power_w: FloatArray, voc_v: FloatArray, r_ohm: FloatArray) -> FloatArray:
+    """Pack current [A] of `BatteryPack.current_a` given ``Voc`` [V] and ``R`` [Ω] per step:
+    the same expressions (bit-identical), without the feasibility a sweep does not use."""
+    discriminant = voc_v**2 - 4.0 * r_ohm * power_w
+    current = 2.0 * power_w / (voc_v + np.sqrt(np.maximum(discriminant, 0.0)))
+    real = discriminant >= 0.0
+    if np.all(real):
+        return np.asarray(current, dtype=float)
+    return np.asarray(np.where(real, current, voc_v / (2.0 * r_ohm)), dtype=float)
+
+
 def _sweep(
-    pack: BatteryPack, power_w: FloatArray, dt_s: FloatArray, soc0: float, soc_start: FloatArray
+    pack: BatteryPack,
+    power_w: FloatArray,
+    dt_s: FloatArray,
+    soc0: float,
+    soc_start: FloatArray,
+    charging: BoolArray,
 ) -> FloatArray:
-    """One Picard sweep: SOC at the start of each step from currents at `soc_start`."""
-    current, _ = pack.current_a(power_w, soc_start)
+    """One Picard sweep: SOC at the start of each step from currents at `soc_start`
+    (`charging`: ``power_w < 0``, the same in every sweep)."""
+    current = _current(power_w, pack.voc_v(soc_start), pack.resistance_ohm(soc_start, charging))
     eta = pack.cell.coulombic_efficiency_frac
     moved = np.where(current < 0.0, eta * current, current) * dt_s / (AH_TO_C * pack.capacity_ah)
     return np.concatenate(([soc0], soc0 - np.cumsum(moved)))
@@ -123,8 +175,9 @@ def battery_trace(
     explicit loop `hevsize.evaluator.recurrence.soc_recurrence` is used.
     """
     soc = np.full(power_w.size + 1, soc0)
+    charging = power_w < 0.0
     for _ in range(_MAX_SWEEPS):
-        new = _sweep(pack, power_w, dt_s, soc0, soc[:-1])
+        new = _sweep(pack, power_w, dt_s, soc0, soc[:-1], charging)
         done = np.max(np.abs(new - soc)) <= 1e-15
         soc = new
         if done:
