@@ -127,10 +127,12 @@ def _regen_fields(
 
 
 def _axle_draws_more(axle: ElectricAxle, s: Steps, force_n: FloatArray) -> BoolArray:
-    """Where the e-axle draws more electrical power at `force_n` than at zero force."""
-    ww, r = s.wheel_speed_rad_per_s, s.tyre_radius_m
-    regen = eaxle_point(axle, force_n, ww, r).electrical_power_w
-    return np.asarray(regen > eaxle_point(axle, np.zeros_like(force_n), ww, r).electrical_power_w)
+    """Where the e-axle (flat steps `s`) draws more electrical power at `force_n` than at
+    zero force (both in one evaluation: columns of one array)."""
+    forces = np.stack((force_n, np.zeros_like(force_n)), axis=-1)
+    ww = s.wheel_speed_rad_per_s[:, np.newaxis]
+    power = eaxle_point(axle, forces, ww, s.tyre_radius_m).electrical_power_w
+    return np.asarray(power[:, 0] > power[:, 1])
 
 
 def _regen_targets(pt: Powertrain, s: Steps) -> tuple[FloatArray, FloatArray, Any]:
@@ -337,7 +339,7 @@ def braking_block(
         # Only the scaled steps change (the fields are elementwise): re-evaluate them alone.
         f_o, r_o = scale[rows] * front[rows], scale[rows] * rear[rows]
         scaled = _regen_fields(pt, s.subset(rows, column=False), f_o, r_o, g_o)
-        regen = _with_rows(regen, rows, scaled, front.shape)
+        regen = scaled if rows.size == front.size else _with_rows(regen, rows, scaled, front.shape)
     fields = {**base, **regen}
     fields["friction_brake_force_n"] = s.force_n - scale * (front + rear)
     fields["mode"] = Mode.braking
