@@ -75,11 +75,8 @@ def _current_at(
     """`BatteryPack.current_a` at one SOC: the same expressions, elementwise, with ``Voc``
     and both resistances evaluated once instead of once per candidate, ``4 R`` and
     ``Voc / (2 R)`` once per resistance, and the temporaries computed in place (so the
-    results are bit-identical).
-
-    Feasibility is `BatteryPack._within_limits` written in place, ``-I <= I_chg`` as the
-    equivalent ``I >= -I_chg``.
-    """
+    results are bit-identical; the clamp ``max(Voc² - 4RP, 0)`` is skipped when no
+    discriminant is negative, where it changes nothing)."""
     power_w = np.asarray(power_w, dtype=float)
     soc = np.asarray(soc_frac, dtype=float)
     voc = pack.voc_v(soc)
@@ -88,22 +85,42 @@ def _current_at(
     work = _by_resistance(4.0 * r_chg, 4.0 * r_dis, power_w, charging)
     discriminant = np.subtract(voc**2, work, out=work)
     real = np.greater_equal(discriminant, 0.0, out=np.empty(power_w.shape, dtype=bool))
-    root = np.sqrt(np.maximum(discriminant, 0.0, out=work), out=work)
+    all_real = bool(real.all())
+    if not all_real:
+        np.maximum(discriminant, 0.0, out=work)
+    root = np.sqrt(work, out=work)
     current = np.multiply(2.0, power_w, out=np.empty(power_w.shape))
     current /= np.add(voc, root, out=root)
-    if not np.all(real):
+    if not all_real:
         at_max = np.where(charging, voc / (2.0 * r_chg), voc / (2.0 * r_dis))
         np.copyto(current, at_max, where=~real)
-    cell, tol = pack.cell, 1.0 + _LIMIT_RTOL
-    i_max = cell.max_discharge_current_a * pack.n_parallel * tol
-    feasible = np.less_equal(current, i_max, out=np.empty(power_w.shape, dtype=bool))
-    feasible &= real
-    test = np.greater_equal(current, -(cell.max_charge_current_a * pack.n_parallel * tol), out=real)
-    feasible &= test
     v_t = np.subtract(voc, _by_resistance(r_chg, r_dis, current, charging, out=work), out=work)
-    feasible &= np.greater_equal(v_t, cell.min_voltage_v * pack.n_series / tol, out=test)
-    feasible &= np.less_equal(v_t, cell.max_voltage_v * pack.n_series * tol, out=test)
+    feasible = _within_limits(pack, current, v_t)
+    feasible &= real
     return current, feasible
+
+
+def _within_limits(pack: BatteryPack, current_a: FloatArray, v_t: FloatArray) -> BoolArray:
+    """`BatteryPack._within_limits` given the terminal voltage ``v_t = Voc - I R`` [V], in
+    place, ``-I <= I_chg`` as the equivalent ``I >= -I_chg``. An infinite current limit
+    (a cell without one) fails only for a NaN current, whose ``v_t`` fails the voltage
+    limits as well, so its test is left out."""
+    cell, tol = pack.cell, 1.0 + _LIMIT_RTOL
+    shape = np.shape(v_t)
+    v_min, v_max = (
+        cell.min_voltage_v * pack.n_series / tol,
+        cell.max_voltage_v * pack.n_series * tol,
+    )
+    feasible = np.greater_equal(v_t, v_min, out=np.empty(shape, dtype=bool))
+    test = np.less_equal(v_t, v_max, out=np.empty(shape, dtype=bool))
+    feasible &= test
+    i_dis = cell.max_discharge_current_a * pack.n_parallel * tol
+    if np.isfinite(i_dis):
+        feasible &= np.less_equal(current_a, i_dis, out=test)
+    i_chg = cell.max_charge_current_a * pack.n_parallel * tol
+    if np.isfinite(i_chg):
+        feasible &= np.greater_equal(current_a, -i_chg, out=test)
+    return feasible
 
 
 @dataclass(frozen=True)
