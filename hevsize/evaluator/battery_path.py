@@ -154,15 +154,17 @@ class BatteryTrace:
     feasible: BoolArray
 
 
-def _current(power_w: FloatArray, voc_v: FloatArray, r_ohm: FloatArray) -> FloatArray:
-    """Pack current [A] of `BatteryPack.current_a` given ``Voc`` [V] and ``R`` [Ω] per step:
-    the same expressions (bit-identical), without the feasibility a sweep does not use."""
+def _current(
+    power_w: FloatArray, voc_v: FloatArray, r_ohm: FloatArray
+) -> tuple[FloatArray, BoolArray]:
+    """Pack current [A] of `BatteryPack.current_a` given ``Voc`` [V] and ``R`` [Ω] per step,
+    and where ``Voc² >= 4RP``: the same expressions (bit-identical), without the limits."""
     discriminant = voc_v**2 - 4.0 * r_ohm * power_w
     current = 2.0 * power_w / (voc_v + np.sqrt(np.maximum(discriminant, 0.0)))
     real = discriminant >= 0.0
-    if np.all(real):
-        return np.asarray(current, dtype=float)
-    return np.asarray(np.where(real, current, voc_v / (2.0 * r_ohm)), dtype=float)
+    if real.all():
+        return current, real
+    return np.where(real, current, voc_v / (2.0 * r_ohm)), real
 
 
 def _sweep(
@@ -175,7 +177,7 @@ def _sweep(
 ) -> FloatArray:
     """One Picard sweep: SOC at the start of each step from currents at `soc_start`
     (`charging`: ``power_w < 0``, the same in every sweep)."""
-    current = _current(power_w, pack.voc_v(soc_start), pack.resistance_ohm(soc_start, charging))
+    current, _ = _current(power_w, pack.voc_v(soc_start), pack.resistance_ohm(soc_start, charging))
     eta = pack.cell.coulombic_efficiency_frac
     moved = np.where(current < 0.0, eta * current, current) * dt_s / (AH_TO_C * pack.capacity_ah)
     return np.concatenate(([soc0], soc0 - np.cumsum(moved)))
@@ -202,9 +204,10 @@ def battery_trace(
     else:
         soc = soc_recurrence(pack, power_w, dt_s, soc0)
     start = soc[:-1]
-    current, feasible = pack.current_a(power_w, start)
-    resistance = pack.resistance_ohm(start, power_w < 0.0)
-    voc = pack.voc_v(start)
+    # `BatteryPack.current_a` at the solution, with its Voc and R kept for the trace.
+    voc, resistance = pack.voc_v(start), pack.resistance_ohm(start, charging)
+    current, real = _current(power_w, voc, resistance)
+    feasible = real & pack._within_limits(current, voc, resistance)
     return BatteryTrace(
         soc, current, voc, voc - current * resistance, resistance, power_w, feasible
     )
