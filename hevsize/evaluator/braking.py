@@ -126,17 +126,9 @@ def _regen_fields(
     return fields
 
 
-def _axle_draws_more(axle: ElectricAxle, s: Steps, force_n: FloatArray) -> BoolArray:
-    """Where the e-axle (flat steps `s`) draws more electrical power at `force_n` than at
-    zero force (both in one evaluation: columns of one array)."""
-    forces = np.stack((force_n, np.zeros_like(force_n)), axis=-1)
-    ww = s.wheel_speed_rad_per_s[:, np.newaxis]
-    power = eaxle_point(axle, forces, ww, s.tyre_radius_m).electrical_power_w
-    return np.asarray(power[:, 0] > power[:, 1])
-
-
-def _regen_targets(pt: Powertrain, s: Steps) -> tuple[FloatArray, FloatArray, Any]:
-    """Unlimited-by-battery regenerative forces (front, rear) [N, <= 0] and the P2 gear."""
+def _regen_targets(pt: Powertrain, s: Steps) -> tuple[FloatArray, FloatArray, Any, dict[str, Any]]:
+    """Unlimited-by-battery regenerative forces (front, rear) [N, <= 0], the P2 gear, and
+    the `_regen_fields` at them."""
     veh, ww, r = pt.vehicle, s.wheel_speed_rad_per_s, s.tyre_radius_m
     demand = np.maximum(-s.force_n, 0.0)
     allowed = (s.speed_m_per_s >= veh.brakes.regen_min_speed_m_per_s) & (veh.battery is not None)
@@ -150,20 +142,61 @@ def _regen_targets(pt: Powertrain, s: Steps) -> tuple[FloatArray, FloatArray, An
         front_cap = _axle_capacity_n(veh.front_axle, ww, r)
     front = np.minimum(demand - rear, front_cap)
     front, rear = np.where(allowed, -front, 0.0), np.where(allowed, -rear, 0.0)
+    if not np.any(allowed):
+        gear = np.zeros(ww.shape, dtype=np.intp) if veh.p2_motor else gear
+        return front, rear, gear, _regen_fields(pt, s, front, rear, gear)
     # At low speed the losses can exceed the recovered power: no regeneration where a
     # machine would draw more electrical power than without it (an e-axle turning with the
-    # wheels at zero force; the P2 in neutral, at rest, drawing nothing).
-    if not np.any(allowed):
-        return front, rear, np.zeros(ww.shape, dtype=np.intp) if veh.p2_motor else gear
-    if veh.p2_motor is not None:
-        front[_p2_regen(pt, s, front, gear)[2] > 0.0] = 0.0
-    elif veh.front_axle is not None:
-        front[_axle_draws_more(veh.front_axle, s, front)] = 0.0
-    if veh.rear_axle is not None:
-        rear[_axle_draws_more(veh.rear_axle, s, rear)] = 0.0
+    # wheels at zero force; the P2 in neutral, at rest, drawing nothing). Each machine is
+    # evaluated at its force and at the force it has without regeneration, as two columns
+    # of one pass; the fields are then those of the column each step ends with.
+    idle_front = np.where(front < 0.0, 0.0, front) if veh.p2_motor else np.zeros_like(front)
+    both = _regen_fields(
+        pt,
+        s.subset(np.arange(front.size)),
+        np.stack((front, idle_front), axis=1),
+        np.stack((rear, np.zeros_like(rear)), axis=1),
+        np.stack((gear, np.zeros_like(gear)), axis=1),
+    )
+    front_idle = _draws_more(both, "p2" if veh.p2_motor else "front_machine")
+    rear_idle = _draws_more(both, "rear_machine")
+    front[front_idle] = 0.0
+    rear[rear_idle] = 0.0
     if veh.p2_motor is not None:
         gear = np.where(front < 0.0, gear, 0)
-    return front, rear, gear
+        front_idle = gear == 0
+    fields = _pick_columns(both, front_idle, rear_idle, gear)
+    # A step left with the other zero than the one evaluated (-0.0, +0.0) is evaluated
+    # again, so that every field is that of its final force.
+    stale = np.flatnonzero(front_idle & (np.signbit(idle_front) != np.signbit(front)))
+    if stale.size:
+        s_stale = s.subset(stale, column=False)
+        part = _regen_fields(pt, s_stale, front[stale], rear[stale], gear[stale])
+        fields = _with_rows(fields, stale, part, front.shape)
+    return front, rear, gear, fields
+
+
+def _draws_more(both: dict[str, Any], machine: str) -> BoolArray:
+    """Where `machine` draws more electrical power regenerating (column 0 of two-column
+    `_regen_fields`) than not (column 1; nothing for the P2, which is then in neutral)."""
+    power = both.get(f"{machine}_electrical_power_w")
+    if power is None:
+        return np.zeros(np.shape(both["gear"])[0], dtype=bool)
+    return np.asarray(power[:, 0] > (0.0 if machine == "p2" else power[:, 1]))
+
+
+def _pick_columns(
+    both: dict[str, Any], front_idle: BoolArray, rear_idle: BoolArray, gear: ArrayLike
+) -> dict[str, Any]:
+    """Per step the fields of one column of two-column `_regen_fields` (column 1 where the
+    axle does not regenerate), with the P2 gear `gear`."""
+    rows = np.arange(front_idle.size)
+    fields: dict[str, Any] = {"gear": gear}
+    for name, values in both.items():
+        if name != "gear":
+            column = rear_idle if name.startswith("rear_") else front_idle
+            fields[name] = np.broadcast_to(values, (rows.size, 2))[rows, column.astype(np.intp)]
+    return fields
 
 
 def _regen_power(
@@ -326,11 +359,10 @@ def braking_block(
 ) -> OperatingPoints:
     """Braking steps (flat `s`, ``force_n <= 0``) under a battery charge-power limit
     (`charge_limit_w` < 0, as `BatteryPack.max_charge_power_w`)."""
-    front, rear, gear = _regen_targets(pt, s)
+    front, rear, gear, regen = _regen_targets(pt, s)
     base = idle_engine_fields(pt, s, engine_idle)
     limit = np.broadcast_to(np.asarray(charge_limit_w, dtype=float), front.shape)
     scale = np.ones_like(front)
-    regen = _regen_fields(pt, s, front, rear, gear)
     over = _battery_power(pt, regen) < limit
     if np.any(over):
         rows = np.flatnonzero(over)
