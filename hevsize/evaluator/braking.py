@@ -303,35 +303,56 @@ def _bisect_scale(
     """Largest regeneration scale in [0, 1] keeping the terminal power at or above `limit`:
     `_BISECTION_STEPS` bisection steps (column steps `s`, one row per step).
 
-    The result is that of the plain bisection bit for bit, in a few array passes. The
-    midpoints of bisection on [0, 1] are exact dyadic numbers ``m 2**-40``, and its result
-    is fixed by the decisions at the midpoints it visits. So: `_grid_round` takes the first
-    steps at once; then a guess of the result (regula falsi on the bracket left, the power
-    being piecewise linear in the scale) is checked by evaluating, in one pass, every
-    midpoint bisection visits on the way to it. Where all decisions agree the guess is the
-    result; elsewhere bisection is followed up to the first disagreement, which gives a
-    smaller bracket and the next guess (at least one step per pass, typically all).
+    The result is that of the plain bisection bit for bit, in a few array passes
+    (`_bisect`)."""
+    return _bisect(pt, s, front, rear, gear, limit)[0]
+
+
+def _bisect(
+    pt: Powertrain,
+    s: Steps,
+    front: FloatArray,
+    rear: FloatArray,
+    gear: ArrayLike,
+    limit: FloatArray,
+) -> tuple[FloatArray, dict[str, Any], BoolArray]:
+    """`_bisect_scale`, and the `_regen_fields` at the scaled forces (without ``gear``) of
+    the rows where they were evaluated on the way (mask).
+
+    The midpoints of bisection on [0, 1] are exact dyadic numbers ``m 2**-40``, and its
+    result is fixed by the decisions at the midpoints it visits. So: `_grid_round` takes
+    the first steps at once; then a guess of the result (regula falsi on the bracket left,
+    the power being piecewise linear in the scale) is checked by evaluating, in one pass,
+    every midpoint bisection visits on the way to it, and the guess itself. Where all
+    decisions agree the guess is the result; elsewhere bisection is followed up to the
+    first disagreement, which gives a smaller bracket and the next guess (at least one
+    step per pass, typically all).
     """
     lo, p_lo, p_hi = _grid_round(pt, s, front, rear, gear, limit)
     depth = np.full(front.size, _GRID_BITS)
     result = np.zeros(front.size, np.int64)
+    found: dict[str, Any] = {}
+    has = np.zeros(front.size, dtype=bool)
     todo = np.arange(front.size)
     gear_col = np.asarray(gear)[:, np.newaxis]
     while todo.size:
         guess = _guess(lo, depth, p_lo, p_hi, limit[todo])
         mid, expected, valid = _path_midpoints(guess, depth)
-        scale = mid * _UNIT
-        power = _regen_power(
+        scale = np.concatenate((mid, guess[:, np.newaxis]), axis=1) * _UNIT
+        fields = _regen_fields(
             pt,
             s.subset(todo),
             scale * front[todo, np.newaxis],
             scale * rear[todo, np.newaxis],
             gear_col[todo],
         )
+        power = _battery_power(pt, fields)[:, :-1]
         ok = power >= limit[todo, np.newaxis]
         wrong = valid & (ok != (expected == 1))
         agree = ~np.any(wrong, axis=1)
         result[todo[agree]] = guess[agree]
+        _keep_last_column(found, fields, scale.shape, todo[agree], agree, front.size)
+        has[todo[agree]] = True
         first = np.argmax(wrong, axis=1)
         lo, depth, p_lo, p_hi = _follow(first, ok, power, mid, depth, p_lo, p_hi)
         # A disagreement at the last step leaves the result itself.
@@ -339,7 +360,25 @@ def _bisect_scale(
         result[todo[last]] = lo[last]
         keep = ~agree & ~last
         todo, lo, depth, p_lo, p_hi = todo[keep], lo[keep], depth[keep], p_lo[keep], p_hi[keep]
-    return np.asarray(result * _UNIT, dtype=float)
+    return np.asarray(result * _UNIT, dtype=float), found, has
+
+
+def _keep_last_column(
+    found: dict[str, Any],
+    fields: dict[str, Any],
+    shape: tuple[int, ...],
+    rows: IntArray,
+    take: BoolArray,
+    n: int,
+) -> None:
+    """Store the last column of the rows `take` of `fields` (broadcast to two-dimensional
+    `shape`; no ``gear``) at `rows` of the flat arrays (size `n`) of `found`."""
+    if not rows.size:
+        return
+    for name, values in fields.items():
+        if name != "gear":
+            column = np.broadcast_to(values, shape)[take, -1]
+            found.setdefault(name, np.zeros(n, dtype=column.dtype))[rows] = column
 
 
 def _with_rows(
@@ -367,10 +406,18 @@ def braking_block(
     if np.any(over):
         rows = np.flatnonzero(over)
         g_o = np.broadcast_to(gear, front.shape)[rows]
-        scale[rows] = _bisect_scale(pt, s.subset(rows), front[rows], rear[rows], g_o, limit[rows])
-        # Only the scaled steps change (the fields are elementwise): re-evaluate them alone.
-        f_o, r_o = scale[rows] * front[rows], scale[rows] * rear[rows]
-        scaled = _regen_fields(pt, s.subset(rows, column=False), f_o, r_o, g_o)
+        scale[rows], found, has = _bisect(
+            pt, s.subset(rows), front[rows], rear[rows], g_o, limit[rows]
+        )
+        # Only the scaled steps change (the fields are elementwise); the bisection has
+        # evaluated most at their result, the others are evaluated here.
+        scaled = {**found, "gear": g_o}
+        missing = np.flatnonzero(~has)
+        if missing.size:
+            f_o, r_o = scale[rows] * front[rows], scale[rows] * rear[rows]
+            s_o = s.subset(rows[missing], column=False)
+            part = _regen_fields(pt, s_o, f_o[missing], r_o[missing], g_o[missing])
+            scaled = _with_rows(scaled, missing, part, rows.shape) if found else part
         regen = scaled if rows.size == front.size else _with_rows(regen, rows, scaled, front.shape)
     fields = {**base, **regen}
     fields["friction_brake_force_n"] = s.force_n - scale * (front + rear)
