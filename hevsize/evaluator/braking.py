@@ -145,11 +145,21 @@ def _regen_targets(pt: Powertrain, s: Steps) -> tuple[FloatArray, FloatArray, An
     if not np.any(allowed):
         gear = np.zeros(ww.shape, dtype=np.intp) if veh.p2_motor else gear
         return front, rear, gear, _regen_fields(pt, s, front, rear, gear)
-    # At low speed the losses can exceed the recovered power: no regeneration where a
-    # machine would draw more electrical power than without it (an e-axle turning with the
-    # wheels at zero force; the P2 in neutral, at rest, drawing nothing). Each machine is
-    # evaluated at its force and at the force it has without regeneration, as two columns
-    # of one pass; the fields are then those of the column each step ends with.
+    return _without_lossy_regen(pt, s, front, rear, gear)
+
+
+def _without_lossy_regen(
+    pt: Powertrain, s: Steps, front: FloatArray, rear: FloatArray, gear: Any
+) -> tuple[FloatArray, FloatArray, Any, dict[str, Any]]:
+    """The forces (flat steps `s`) without regeneration where a machine would draw more
+    electrical power than without it (at low speed the losses can exceed the recovered
+    power: an e-axle turning with the wheels at zero force; the P2 in neutral, at rest,
+    drawing nothing), the P2 gear (neutral without regeneration) and the fields at them.
+
+    Each machine is evaluated at its force and at the force it has without regeneration,
+    as two columns of one pass; the fields are those of the column each step ends with.
+    """
+    veh = pt.vehicle
     idle_front = np.where(front < 0.0, 0.0, front) if veh.p2_motor else np.zeros_like(front)
     both = _regen_fields(
         pt,
@@ -166,8 +176,8 @@ def _regen_targets(pt: Powertrain, s: Steps) -> tuple[FloatArray, FloatArray, An
         gear = np.where(front < 0.0, gear, 0)
         front_idle = gear == 0
     fields = _pick_columns(both, front_idle, rear_idle, gear)
-    # A step left with the other zero than the one evaluated (-0.0, +0.0) is evaluated
-    # again, so that every field is that of its final force.
+    # A step left with the other signed zero than the one evaluated is evaluated again,
+    # so that every field is that of its final force bit for bit.
     stale = np.flatnonzero(front_idle & (np.signbit(idle_front) != np.signbit(front)))
     if stale.size:
         s_stale = s.subset(stale, column=False)
