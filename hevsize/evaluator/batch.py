@@ -75,7 +75,8 @@ def evaluate_batch(
     cycle
         The drive cycle.
     chunk_size
-        Designs per chunk (the unit of work of a process).
+        Designs per chunk at most (the unit of work of a process; smaller when needed to
+        give every process at least four).
     workers
         Processes to share the chunks among; 1 (default) evaluates in this process. With
         more, a script that calls this must guard its entry point
@@ -98,12 +99,14 @@ def evaluate_batch(
         raise InputError(located(None, "evaluate_batch", "designs must share one architecture"))
     if workers < 1:
         raise InputError(located(None, "evaluate_batch", "workers must be at least 1"))
-    chunks = list(_chunks(vehicles, max(1, chunk_size)))
     results: list[CycleResult] = []
-    if workers == 1 or len(chunks) < 2:
-        for chunk in chunks:
+    if workers == 1 or len(vehicles) < 2:
+        for chunk in _chunks(vehicles, max(1, chunk_size)):
             results.extend(evaluate(v, cycle, **options) for v in chunk)
         return results
+    # At least four chunks per process, so that the processes finish together.
+    size = max(1, min(chunk_size, -(-len(vehicles) // (4 * workers))))
+    chunks = list(_chunks(vehicles, size))
     with ProcessPoolExecutor(max_workers=min(workers, len(chunks))) as pool:
         for part in pool.map(_evaluate_chunk, chunks, repeat(cycle), repeat(options)):
             results.extend(_restored(state) for state in part)
