@@ -78,16 +78,28 @@ def trace(pt: Powertrain, power_w: np.ndarray, steps: Steps, soc0: float) -> Bat
     )
 
 
-def battery_tracer(pt: Powertrain, steps: Steps, soc0: float, start_energy_j: float) -> Tracer:
+def battery_tracer(
+    pt: Powertrain,
+    steps: Steps,
+    soc0: float,
+    start_energy_j: float,
+    seed: tuple[np.ndarray, BatteryTrace] | None = None,
+) -> Tracer:
     """Terminal power (`terminal_power_w`) and battery trace (`trace`) of chosen points,
     the last points traced remembered: `limits.enforce_battery_limits` traces the points
-    it returns, and its callers trace them once more."""
+    it returns, and its callers trace them once more. `seed` is a terminal power and its
+    trace already computed (by the strategy): reused when the power is the same."""
     last: list[tuple[OperatingPoints, tuple[np.ndarray, BatteryTrace]]] = []
 
     def tracer(points: OperatingPoints) -> tuple[np.ndarray, BatteryTrace]:
         if not last or last[0][0] is not points:
             power = terminal_power_w(pt, points, steps, start_energy_j)
-            last[:] = [(points, (power, trace(pt, power, steps, soc0)))]
+            # The trace is a function of the terminal power alone (given steps and SOC0).
+            if seed is not None and np.array_equal(power, seed[0]):
+                tr = seed[1]
+            else:
+                tr = trace(pt, power, steps, soc0)
+            last[:] = [(points, (power, tr))]
         return last[0][1]
 
     return tracer
@@ -152,11 +164,13 @@ def assemble(
     diagnostics: dict[str, object] | None = None,
     on_unmet: str = "report",
     rescale: Repair | None = None,
+    traced: tuple[np.ndarray, BatteryTrace] | None = None,
 ) -> CycleResult:
     """Battery limits at the actual SOC (`limits.enforce_battery_limits`), battery trace,
-    audit and summary of the chosen points."""
+    audit and summary of the chosen points (`traced`: a terminal power and its trace the
+    strategy computed, see `battery_tracer`)."""
     veh = pt.vehicle
-    tracer = battery_tracer(pt, steps, soc0, start_energy_j)
+    tracer = battery_tracer(pt, steps, soc0, start_energy_j, traced)
     points, passes = enforce_battery_limits(pt, steps, points, tracer, rescale)
     diagnostics = {**(diagnostics or {}), "battery_limit_passes": passes}
     _, tr = tracer(points)

@@ -106,9 +106,9 @@ def evaluate(
             start_energy_j=engine_start_energy_j,
         )
         points, s, diagnostics = out.points, out.equivalence_factor, out.diagnostics
-        rescale = out.rescale
+        rescale, traced = out.rescale, out.traced
     else:
-        rescale = None
+        rescale, traced = None, None
         points, diagnostics = run_rule_based(
             pt,
             steps,
@@ -130,4 +130,5 @@ def evaluate(
         diagnostics=diagnostics,
         on_unmet=on_unmet,
         rescale=rescale,
+        traced=traced,
     )

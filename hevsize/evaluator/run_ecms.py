@@ -15,6 +15,7 @@ from hevsize.evaluator.assemble import (
     terminal_power_w,
     trace,
 )
+from hevsize.evaluator.battery_path import BatteryTrace
 from hevsize.evaluator.candidates import CandidateSet, candidate_sets
 from hevsize.evaluator.ecms import (
     ChoiceCache,
@@ -41,6 +42,8 @@ class EcmsOutcome:
     equivalence_factor: float
     diagnostics: dict[str, object]
     rescale: Repair | None = None
+    #: The terminal power of the chosen points and its battery trace, when computed.
+    traced: tuple[np.ndarray, BatteryTrace] | None = None
 
 
 def run_ecms(
@@ -164,7 +167,8 @@ def _charge_sustaining(
         diagnostics["window_guard"] = True
         # The guard's adaptive law is not a root search: recheck the NEC it leaves.
         points = chosen_cost_fields(sets, choices, n)
-        tr = trace(pt, terminal_power_w(pt, points, steps, start_energy_j), steps, soc0)
+        power = terminal_power_w(pt, points, steps, start_energy_j)
+        tr = trace(pt, power, steps, soc0)
         fuel_j = float(np.sum(points["fuel_rate_g_per_s"] * steps.dt_s)) * 1e-3
         fuel_j *= pt.vehicle.fuel.lhv_j_per_kg
         nec_j = delta_charge_c(pt, tr) * pack.nominal_voltage_v
@@ -177,4 +181,5 @@ def _charge_sustaining(
         root.equivalence_factor,
         diagnostics,
         candidate_rescale(sets, choices),
+        (power, tr),
     )
