@@ -266,3 +266,46 @@ def test_sizing_targets_and_trace_in_report_units(outcome: DesignOutcome, tmp_pa
     text = (folder / "report.md").read_text(encoding="utf-8")
     assert "Targets met: 1 of 3" in text and "binding constraint: traction" in text
     assert "**acceleration power**" in text and "(+5.0 %)" in text
+
+
+def test_sizing_trace_reports_grades_in_percent_and_ranges_in_km() -> None:
+    """Trace values are SI; the report shows a grade fraction 0.0612 as 6.12 % and a range
+    of 51,000 m as 51 km, while a length such as a tyre radius stays in m."""
+    from types import SimpleNamespace
+
+    from hevsize.report.markdown import _trace_item
+    from hevsize.report.tables import sizing_trace_table
+    from hevsize.sizing.trace import DISTANCE_UNIT, FRACTION_UNIT
+
+    grade = TraceEntry(
+        "grade sustained power",
+        "P = ...",
+        "Ehsani ch. 2",
+        (TraceInput("grade", 0.0612, FRACTION_UNIT), TraceInput("tyre radius", 0.35, "m")),
+        59.6e3,
+        "W",
+        target="grade_sustained",
+        predicted=0.0612,
+        predicted_unit=FRACTION_UNIT,
+    )
+    ranged = TraceEntry(
+        "EV-range usable energy",
+        "E = d e",
+        "hevsize",
+        (TraceInput("range", 51_000.0, DISTANCE_UNIT),),
+        8.3e7,
+        "J",
+        target="ev_range",
+        predicted=51_000.0,
+        predicted_unit=DISTANCE_UNIT,
+    )
+    sized_for = TraceEntry("first gear", "i = ...", "Naunheimer", (), 14.8, "", "start_grade")
+    table = sizing_trace_table(SimpleNamespace(trace=[grade, ranged, sized_for]))  # type: ignore[arg-type]
+    rows = table.to_dict("records")
+    assert rows[0]["predicted"] == pytest.approx(6.12) and rows[0]["predicted unit"] == "%"
+    assert rows[0]["inputs"] == "grade = 6.12 %; tyre radius = 0.35 m"
+    assert rows[1]["predicted"] == pytest.approx(51.0) and rows[1]["predicted unit"] == "km"
+    assert rows[1]["inputs"] == "range = 51 km"
+    # A target the entry is sized for but predicts no figure of: no empty "predicts".
+    assert "sized for target `start_grade`" in _trace_item(3, rows[2])
+    assert "predicts" not in _trace_item(3, rows[2])

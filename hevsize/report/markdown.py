@@ -196,9 +196,12 @@ def _trace_item(number: int, row: Mapping[Any, Any]) -> str:
     lines = [f"{head}: `{row['equation']}` = **{format_value(row['result'])}{unit}**"]
     if row["inputs"]:
         lines.append(f"   - inputs: {row['inputs']}")
-    if row["target"]:
+    predicted = row["predicted"]
+    if row["target"] and not (isinstance(predicted, float) and math.isfinite(predicted)):
+        lines.append(f"   - sized for target `{row['target']}`")
+    elif row["target"]:
         p_unit = "" if row["predicted unit"] == "-" else f" {row['predicted unit']}"
-        check = f"   - target `{row['target']}`: predicts {format_value(row['predicted'])}{p_unit}"
+        check = f"   - target `{row['target']}`: predicts {format_value(predicted)}{p_unit}"
         if isinstance(row["verified"], float) and math.isfinite(row["verified"]):
             check += (
                 f", verified {format_value(row['verified'])}{p_unit} "

@@ -19,6 +19,7 @@ import pandas as pd
 
 from hevsize import units
 from hevsize.performance import PerformanceReport, TopSpeed
+from hevsize.sizing.trace import DISTANCE_UNIT
 from hevsize.vehicle import Vehicle
 
 if TYPE_CHECKING:
@@ -406,6 +407,7 @@ SI_UNIT_TEXT: Mapping[str, tuple[str, float]] = {
     "N m": ("N·m", 1.0),
     "N·m": ("N·m", 1.0),
     "frac": ("%", units.PERCENT_TO_FRAC),
+    DISTANCE_UNIT: ("km", units.KM_TO_M),
     "": ("-", 1.0),
 }
 

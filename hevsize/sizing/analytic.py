@@ -36,7 +36,7 @@ from hevsize.sizing.rules import (
     rear_power_frac,
 )
 from hevsize.sizing.targets import DesignTargets, default_electric_power_frac
-from hevsize.sizing.trace import NullTrace, Trace
+from hevsize.sizing.trace import DISTANCE_UNIT, FRACTION_UNIT, NullTrace, Trace
 from hevsize.vehicle import Architecture
 
 #: Machine + inverter efficiency at the peak-power point used by the battery power and
@@ -232,7 +232,7 @@ class _Sizer:
                 f"{EHSANI} ch. 2 (gradeability); hevsize.sizing.formulas.grade_power_w",
                 [
                     ("mass", loaded.gross_mass_kg, "kg"),
-                    ("grade", grade, "-"),
+                    ("grade", grade, FRACTION_UNIT),
                     ("speed", target.speed_m_per_s, "m/s"),
                     ("efficiency", self.eta(), "-"),
                 ],
@@ -240,7 +240,7 @@ class _Sizer:
                 "W",
                 target=name,
                 predicted=grade,
-                predicted_unit="-",
+                predicted_unit=FRACTION_UNIT,
             )
             sustained = name == "grade_sustained" and (
                 target.engine_only or not math.isfinite(target.duration_s)
@@ -261,14 +261,14 @@ class _Sizer:
             f"{EHSANI} ch. 2; hevsize.sizing.formulas.start_grade_wheel_torque_n_m",
             [
                 ("gross mass", g.gross_mass_kg, "kg"),
-                ("grade", grade, "-"),
+                ("grade", grade, FRACTION_UNIT),
                 ("tyre radius", g.tyre_radius_m, "m"),
             ],
             force * g.tyre_radius_m,
             "N m",
             target="start_grade",
             predicted=grade,
-            predicted_unit="-",
+            predicted_unit=FRACTION_UNIT,
         )
         limit = self._start_traction_n(grade_target)
         if force > limit:
@@ -641,12 +641,15 @@ class _Sizer:
                 "EV-range usable energy",
                 "E_usable = d e_EV(m)  (e_EV from the evaluator, scaled by wheel energy)",
                 "hevsize.sizing.formulas.battery_usable_energy_j; hevsize.evaluator.evaluate",
-                [("range", distance, "m"), (f"EV consumption on {target.cycle}", per_m, "J/m")],
+                [
+                    ("range", distance, DISTANCE_UNIT),
+                    (f"EV consumption on {target.cycle}", per_m, "J/m"),
+                ],
                 float(fm.battery_usable_energy_j(distance, per_m)),
                 "J",
                 target="ev_range",
                 predicted=distance,
-                predicted_unit="m",
+                predicted_unit=DISTANCE_UNIT,
             )
         for name in ("grade_peak", "grade_sustained"):
             energy = self._grade_energy(name, sizes)
@@ -714,15 +717,15 @@ class _Sizer:
             "V = (d_total − d_EV) v_fuel,CS",
             "hevsize.sizing.storage.fuel_tank_volume_m3; hevsize.evaluator.evaluate (CS)",
             [
-                ("total range", distance, "m"),
-                ("EV range", ev, "m"),
+                ("total range", distance, DISTANCE_UNIT),
+                ("EV range", ev, DISTANCE_UNIT),
                 ("CS fuel consumption", per_m, "m3/m"),
             ],
             st.fuel_tank_volume_m3(distance - ev, per_m),
             "m3",
             target="total_range",
             predicted=distance,
-            predicted_unit="m",
+            predicted_unit=DISTANCE_UNIT,
         )
         return dataclasses.replace(sizes, fuel_tank_m3=volume)
 

@@ -13,6 +13,12 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+#: Unit of a fraction in the trace (grades, shares): reported in %.
+FRACTION_UNIT = "frac"
+#: Unit of a distance travelled (ranges) in the trace, metres: reported in km (a length
+#: such as a tyre radius keeps "m").
+DISTANCE_UNIT = "m (distance)"
+
 
 @dataclass(frozen=True)
 class TraceInput:
