@@ -201,3 +201,19 @@ def test_vehicle_components_carry_the_masses_of_the_closure(path: Path) -> None:
     assert machines == pytest.approx(result.mass_kg.get("machines_kg", 0.0), rel=1e-12)
     if vehicle.battery is not None:
         assert vehicle.battery.mass_kg == pytest.approx(result.mass_kg["battery_kg"], rel=1e-12)
+
+
+def test_mass_loop_that_does_not_converge_is_named_so(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A closure that neither closes nor spirals (here: capped at 2 iterations) is the
+    binding constraint `mass_not_converged`, not a component that cannot be built."""
+    from hevsize.sizing import mass as mass_module
+    from hevsize.sizing import pipeline
+
+    def capped(glider_kg: float, fn, **kw):  # type: ignore[no-untyped-def]
+        return mass_module.close_mass(glider_kg, fn, max_iter=2, **kw)
+
+    monkeypatch.setattr(pipeline, "close_mass", capped)
+    result = size(bev())
+    assert result.verdict == "infeasible"
+    assert result.binding_constraint == "mass_not_converged"
+    assert "did not converge" in result.message and result.vehicle is None

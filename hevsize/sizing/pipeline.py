@@ -30,7 +30,7 @@ from hevsize.sizing.components import (
     masses,
     pack_energy_estimate_j,
 )
-from hevsize.sizing.mass import MassClosure, close_mass
+from hevsize.sizing.mass import MassClosure, MassVerdict, close_mass
 from hevsize.sizing.refine import RefinementStep, refine
 from hevsize.sizing.report import ComponentRow, component_rows, mass_table
 from hevsize.sizing.rules import ConsumptionFigures, Infeasibility
@@ -49,6 +49,7 @@ _MAX_FIGURE_ROUNDS: int = 5
 _BINDING_ORDER = (
     "traction",
     "mass_spiral",
+    "mass_not_converged",
     "component_infeasible",
     "battery_cannot_fit",
     "machine_speed_limit",
@@ -67,8 +68,9 @@ class SizingResult:
         ``"met"`` (every target with its margin), ``"unmet"`` (sized and verified, a target
         missed after refinement) or ``"infeasible"``.
     binding_constraint
-        ``"traction"``, ``"mass_spiral"``, ``"machine_speed_limit"``,
-        ``"battery_cannot_fit"``, ``"component_infeasible"``, or "" when feasible.
+        ``"traction"``, ``"mass_spiral"``, ``"mass_not_converged"``,
+        ``"machine_speed_limit"``, ``"battery_cannot_fit"``, ``"component_infeasible"``, or
+        "" when feasible.
     message
         One line summarising the verdict.
     vehicle
@@ -271,9 +273,10 @@ def size(targets: DesignTargets, *, refine: bool = True) -> SizingResult:
         )
     if state.design is None or state.sizes is None:
         closure = state.closure
-        constraint = (
-            "mass_spiral" if closure.verdict.value == "mass_spiral" else ("component_infeasible")
-        )
+        constraint = {
+            MassVerdict.mass_spiral: "mass_spiral",
+            MassVerdict.not_converged: "mass_not_converged",
+        }.get(closure.verdict, "component_infeasible")
         spiral = Infeasibility(constraint, "", closure.message, closure.mass_kg, "kg")
         return _no_design(
             targets, closure, state.trace, [*_traction_at_glider_mass(targets), spiral]

@@ -27,8 +27,8 @@ class Infeasibility:
     Attributes
     ----------
     constraint
-        ``"traction"``, ``"mass_spiral"``, ``"machine_speed_limit"``,
-        ``"battery_cannot_fit"`` or ``"component_infeasible"``.
+        ``"traction"``, ``"mass_spiral"``, ``"mass_not_converged"``,
+        ``"machine_speed_limit"``, ``"battery_cannot_fit"`` or ``"component_infeasible"``.
     target
         Target name, or "" for the design as a whole.
     message
