@@ -8,6 +8,7 @@ shows its traceback).
 from __future__ import annotations
 
 import json
+import math
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -22,7 +23,7 @@ from rich.table import Table
 from rich.text import Text
 
 from hevsize import __version__
-from hevsize.errors import InputError
+from hevsize.errors import InputError, located
 
 EXIT_OK = 0
 EXIT_TARGET_UNMET = 1
@@ -213,6 +214,9 @@ def cycles_show(
     from hevsize import api, cycles
 
     with _reporting_errors():
+        if not (math.isfinite(dt_s) and dt_s > 0.0):
+            # Named as the user typed it (the library's message names its argument dt_s).
+            raise InputError(located(None, "--dt", f"must be a finite number > 0, got {dt_s}"))
         loaded = cycles.load_cycle(cycle, dt_s=dt_s)
         _render_rows([api.cycle_row(loaded)], fmt, f"Cycle {loaded.name}")
 

@@ -55,6 +55,16 @@ def test_unknown_cycle_is_exit_2_with_one_line() -> None:
     assert "Traceback" not in result.output
 
 
+@pytest.mark.parametrize("dt", ["-1", "0", "nan"])
+def test_bad_dt_names_the_option(dt: str) -> None:
+    """The error names `--dt` as typed, not the library's argument `dt_s`."""
+    result = runner.invoke(app, ["cycles", "show", "udds", "--dt", dt])
+    assert result.exit_code == 2
+    assert result.stderr.strip().splitlines() == [
+        f"error: --dt: must be a finite number > 0, got {float(dt)}"
+    ]
+
+
 def test_roadload_prints_both_schemes_for_three_cycles() -> None:
     args = ["roadload", str(SPECS / "compact_car_glider.yaml"), "--format", "json"]
     for name in ("udds", "hwfet", "us06"):
