@@ -33,14 +33,20 @@ TRIM_THRESHOLD_BYTES: int = 128 << 20
 #: Allocations above this size are served by ``mmap`` [bytes] (glibc's dynamic maximum).
 MMAP_THRESHOLD_BYTES: int = 32 << 20
 
-_done = False
+#: Outcome of the first call (None: not tried yet).
+_applied: bool | None = None
 
 
 def keep_freed_memory() -> bool:
-    """Apply the settings once per process; True if they are in effect."""
-    global _done
-    if _done:
-        return True
+    """Apply the settings once per process (later calls return the first outcome); True
+    if they are in effect."""
+    global _applied
+    if _applied is None:
+        _applied = _apply()
+    return _applied
+
+
+def _apply() -> bool:
     if os.environ.get("HEVSIZE_KEEP_FREED_MEMORY", "1") == "0":
         return False
     if any(name.startswith("MALLOC_") for name in os.environ):
@@ -49,7 +55,7 @@ def keep_freed_memory() -> bool:
         return False
     try:
         libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        ok = all(
+        return all(
             libc.mallopt(param, value) == 1
             for param, value in (
                 (_M_TOP_PAD, TOP_PAD_BYTES),
@@ -59,5 +65,3 @@ def keep_freed_memory() -> bool:
         )
     except (OSError, AttributeError):
         return False
-    _done = ok
-    return ok
