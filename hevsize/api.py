@@ -61,8 +61,18 @@ def wheel_energy_row(summary: roadload.WheelEnergySummary) -> dict[str, Any]:
 def roadload_rows(
     spec_path: str | Path, *, cycle_names: list[str], schemes: list[str]
 ) -> list[dict[str, Any]]:
-    """Wheel-energy summary of the glider in `spec_path`, one record per cycle and scheme."""
-    glider = spec.load_glider_file(spec_path).glider.to_glider()
+    """Wheel-energy summary of the glider in `spec_path`, one record per cycle and scheme.
+
+    A glider file, or a vehicle file (an ``architecture`` section: validated whole, its
+    glider mass is the complete vehicle's test mass).
+    """
+    data = spec.read_yaml(Path(spec_path))
+    if isinstance(data, dict) and "architecture" in data:
+        from hevsize.spec.vehicle import load_vehicle_file
+
+        glider = load_vehicle_file(spec_path).glider
+    else:
+        glider = spec.load_glider_file(spec_path).glider.to_glider()
     loaded = [cycles.load_cycle(name) for name in cycle_names]
     rows = []
     for cycle in loaded:

@@ -288,7 +288,9 @@ class Scheme(StrEnum):
 
 @app.command("roadload")
 def roadload_command(
-    spec: Annotated[Path, typer.Argument(help="A YAML file with a `glider` section.")],
+    spec: Annotated[
+        Path, typer.Argument(help="A glider file, or a vehicle file (its test mass is used).")
+    ],
     cycle: Annotated[
         list[str] | None,
         typer.Option(

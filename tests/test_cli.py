@@ -94,6 +94,26 @@ def test_roadload_csv_has_a_header_and_one_row_per_cycle() -> None:
     assert len(lines) == 2
 
 
+def test_roadload_reads_a_vehicle_file_at_its_test_mass() -> None:
+    """A vehicle file is accepted (its other sections validated, not rejected) and its
+    glider, whose mass is the complete vehicle's, gives the wheel energy."""
+    import json
+
+    from hevsize.cycles import load_cycle
+    from hevsize.roadload import wheel_demand, wheel_energy_summary
+    from hevsize.spec.vehicle import load_vehicle_file
+
+    path = SPECS / "vehicle_p2_p4_hybrid_suv.yaml"
+    result = runner.invoke(app, ["roadload", str(path), "-c", "udds", "--format", "json"])
+    assert result.exit_code == 0, result.output
+    row = json.loads(result.stdout)[0]
+    glider = load_vehicle_file(path).glider
+    summary = wheel_energy_summary(wheel_demand(load_cycle("udds"), glider))
+    assert glider.mass_kg > 2000.0  # the SUV's test mass, not a bare glider
+    wh_per_km = summary.positive_energy_j_per_m / 3.6  # J/m to Wh/km: 1000 m/km / 3600 J/Wh
+    assert row["positive_wh_per_km"] == pytest.approx(wh_per_km, rel=1e-9)
+
+
 def test_roadload_bad_spec_is_exit_2_naming_file_and_field(tmp_path: Path) -> None:
     path = tmp_path / "bad.yaml"
     path.write_text(
