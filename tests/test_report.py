@@ -309,3 +309,15 @@ def test_sizing_trace_reports_grades_in_percent_and_ranges_in_km() -> None:
     # A target the entry is sized for but predicts no figure of: no empty "predicts".
     assert "sized for target `start_grade`" in _trace_item(3, rows[2])
     assert "predicts" not in _trace_item(3, rows[2])
+
+
+def test_performance_rows_that_draw_on_the_battery_say_so(outcome: DesignOutcome) -> None:
+    """Rows whose figure needs battery power (not charge-sustaining) name it, like the
+    peak-grade row does; the engine-alone row does not."""
+    from hevsize.report.tables import performance_table
+
+    assert outcome.performance is not None
+    rows = performance_table(outcome.performance).set_index("quantity")["condition"]
+    for quantity in ("sustained grade, continuous", "peak grade", "top speed on grade"):
+        assert "battery" in rows[quantity], quantity
+    assert "battery" not in rows["sustained grade, engine"]

@@ -128,7 +128,8 @@ def performance_table(perf: PerformanceReport) -> pd.DataFrame:
             "sustained grade, continuous",
             "%",
             _pct(perf.sustained_grade_continuous_frac),
-            f"{grade_kph:.0f} km/h, gross mass, machines at continuous torque",
+            f"{grade_kph:.0f} km/h, gross mass, machines at continuous torque "
+            "(drawn from the battery: not charge-sustaining)",
         ),
     ]
     if perf.peak_grade is not None:
@@ -147,7 +148,8 @@ def performance_table(perf: PerformanceReport) -> pd.DataFrame:
             "top speed on grade",
             "km/h",
             _kph(perf.max_speed_on_grade.speed_m_per_s),
-            f"{_pct(perf.grade_for_speed_frac):.0f} % grade, gross mass",
+            f"{_pct(perf.grade_for_speed_frac):.0f} % grade, gross mass, every source "
+            "(battery assist)",
         ),
         ("SOC of the checks", "%", _pct(perf.soc_frac), ""),
     ]
