@@ -4,8 +4,10 @@ The cycle evaluator creates many short-lived arrays of 10^4-10^6 elements. With 
 default (dynamic) settings, memory freed at the top of the heap goes back to the operating
 system as soon as more than ``M_TRIM_THRESHOLD`` is free, and the next array of that size
 then costs a page fault per 4 KiB page, which the kernel must also zero. On the P2+P4
-candidate grid this was about a third of the time (measured: `benchmarks/bench_evaluator.py`
-with and without). `keep_freed_memory` sets, through ``mallopt(3)`` (Linux man-pages,
+candidate grid this was about a third of the time (measured: the parallel cost kernel over
+UDDS, repeated in one process, 16.5 ms per call without and 10.1 ms with these settings,
+alternating runs on the 2-core development machine). `keep_freed_memory` sets, through
+``mallopt(3)`` (Linux man-pages,
 "mallopt - set memory allocation parameters"):
 
 - ``M_TOP_PAD`` = `TOP_PAD_BYTES`: extra memory requested from and kept at the heap top;
