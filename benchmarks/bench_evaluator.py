@@ -15,11 +15,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from evaluator_vehicles import GEARBOX, GLIDER, eaxle, engine, hybrid_pack, motor, vehicle
+from evaluator_vehicles import p2_p4_design, vehicle
 
 from hevsize.cycles import load_cycle
 from hevsize.evaluator import evaluate, evaluate_batch
-from hevsize.vehicle import Architecture, Vehicle
+from hevsize.vehicle import Vehicle
 
 
 def median_s(func: Callable[[], object], runs: int) -> float:
@@ -35,21 +35,15 @@ def median_s(func: Callable[[], object], runs: int) -> float:
 
 def designs(n: int) -> list[Vehicle]:
     """`n` P2 + P4 designs of different engine, P2 and P4 sizes."""
-    out = []
-    for k in range(n):
-        out.append(
-            Vehicle(
-                name=f"d{k}",
-                architecture=Architecture.p2_p4,
-                glider=GLIDER,
-                engine=engine(80e3 + 40e3 * (k % 10) / 9),
-                gearbox=GEARBOX,
-                p2_motor=motor(15e3 + 20e3 * ((k // 10) % 10) / 9),
-                rear_axle=eaxle(30e3 + 40e3 * ((k // 100) % 10) / 9),
-                battery=hybrid_pack(),
-            )
+    return [
+        p2_p4_design(
+            f"d{k}",
+            80e3 + 40e3 * (k % 10) / 9,
+            15e3 + 20e3 * ((k // 10) % 10) / 9,
+            30e3 + 40e3 * ((k // 100) % 10) / 9,
         )
-    return out
+        for k in range(n)
+    ]
 
 
 def main() -> None:

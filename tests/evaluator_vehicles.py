@@ -44,6 +44,21 @@ def ev_pack(energy_j: float = 60 * 3.6e6):  # type: ignore[no-untyped-def]
     return size_pack(load_cell("li7"), energy_j, 350.0, soc_min_frac=0.1, soc_max_frac=0.95)
 
 
+def p2_p4_design(name: str, engine_w: float, p2_w: float, rear_w: float) -> Vehicle:
+    """A P2 + P4 design of the test glider with the given engine, P2 and rear e-axle
+    ratings [W] (batch tests and the benchmark)."""
+    return Vehicle(
+        name=name,
+        architecture=Architecture.p2_p4,
+        glider=GLIDER,
+        engine=engine(engine_w),
+        gearbox=GEARBOX,
+        p2_motor=motor(p2_w),
+        rear_axle=eaxle(rear_w),
+        battery=hybrid_pack(),
+    )
+
+
 @cache
 def vehicle(arch: str) -> Vehicle:
     """One vehicle per architecture name (plus 'phev' and 'mild48', 'bev2')."""

@@ -9,31 +9,19 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from evaluator_vehicles import GEARBOX, GLIDER, eaxle, engine, hybrid_pack, motor
+from evaluator_vehicles import p2_p4_design
 
 from hevsize.cycles import load_cycle
 from hevsize.errors import InputError
 from hevsize.evaluator import evaluate_batch
-from hevsize.vehicle import Architecture, Vehicle
+from hevsize.vehicle import Vehicle
 
 UDDS = load_cycle("udds")
 
 
 def _designs() -> list[Vehicle]:
     sizes = [(80e3, 15e3, 30e3), (100e3, 25e3, 50e3), (120e3, 35e3, 70e3)]
-    return [
-        Vehicle(
-            name=f"d{k}",
-            architecture=Architecture.p2_p4,
-            glider=GLIDER,
-            engine=engine(p),
-            gearbox=GEARBOX,
-            p2_motor=motor(m),
-            rear_axle=eaxle(r),
-            battery=hybrid_pack(),
-        )
-        for k, (p, m, r) in enumerate(sizes)
-    ]
+    return [p2_p4_design(f"d{k}", p, m, r) for k, (p, m, r) in enumerate(sizes)]
 
 
 def test_worker_processes_give_the_in_process_results() -> None:

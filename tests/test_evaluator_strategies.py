@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from evaluator_vehicles import GEARBOX, GLIDER, eaxle, engine, hybrid_pack, motor, vehicle
+from evaluator_vehicles import GEARBOX, GLIDER, engine, p2_p4_design, vehicle
 
 from hevsize.cycles import load_cycle
 from hevsize.errors import HevsizeError, InputError
@@ -92,19 +92,7 @@ def test_batch_equals_single_designs() -> None:
     inside the batch): every summary number and audit term equals the single run."""
     sizes = [(90e3, 20e3, 40e3), (110e3, 30e3, 50e3), (130e3, 15e3, 70e3), (80e3, 35e3, 30e3)]
     sizes.append((120e3, 25e3, 60e3))
-    designs = [
-        Vehicle(
-            name=f"d{k}",
-            architecture=Architecture.p2_p4,
-            glider=GLIDER,
-            engine=engine(p),
-            gearbox=GEARBOX,
-            p2_motor=motor(m),
-            rear_axle=eaxle(r),
-            battery=hybrid_pack(),
-        )
-        for k, (p, m, r) in enumerate(sizes)
-    ]
+    designs = [p2_p4_design(f"d{k}", p, m, r) for k, (p, m, r) in enumerate(sizes)]
     batch = evaluate_batch(designs, UDDS, chunk_size=2)
     assert len({round(r.fuel_mass_kg, 9) for r in batch}) == len(designs)  # sizes matter
     for design, got in zip(designs, batch, strict=True):
