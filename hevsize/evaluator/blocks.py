@@ -34,7 +34,7 @@ from hevsize.evaluator.paths import (
     gearbox_input,
     machine_power,
     machine_power_in_cells,
-    machine_torque_bounds,
+    within_envelope,
 )
 from hevsize.evaluator.points import Mode, OperatingPoints, build_points
 from hevsize.interp import cell_index
@@ -347,8 +347,8 @@ def parallel_cost_fields(
     t_p2 = (t_in_del - t_clutch) / p2r
     fuel, ok = engine_fuel(eng, w_e, t_clutch + t_aux)
     ok = ok & (~(w_e > w_in) | (t_clutch >= 0.0))
-    speed_ok, low, high = machine_torque_bounds(p2, np.abs(w_p2))
-    ok = ok & speed_ok & (t_p2 >= low) & (t_p2 <= high)
+    # Forward gears: the P2 turns forward, so |w| = w and the torque is in the forward frame.
+    ok = ok & within_envelope(p2, np.abs(w_p2), t_p2)
     rear = _rear_cached(pt, s, share, memo)
     feasible = np.logical_and(ok, rear["feasible"])
     live = np.flatnonzero(feasible)

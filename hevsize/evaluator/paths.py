@@ -207,7 +207,7 @@ def machine_power(
     w_abs, t_fwd = _forward_frame(speed, torque)
     loss = bilinear(motor.speed_grid_rad_per_s, motor.torque_grid_n_m, motor.loss_w, w_abs, t_fwd)
     power = _terminal_power(motor, speed, torque, loss)
-    feasible = machine_feasible(motor, speed, torque)
+    feasible = within_envelope(motor, w_abs, t_fwd)
     if power.shape != feasible.shape:
         power = np.broadcast_to(power, feasible.shape)
     return power, feasible
@@ -256,21 +256,19 @@ def machine_feasible(
     w_abs, t_fwd = _forward_frame(
         np.asarray(speed_rad_per_s, dtype=float), np.asarray(torque_n_m, dtype=float)
     )
-    speed_ok, low, high = machine_torque_bounds(motor, w_abs)
-    return np.asarray(speed_ok & (t_fwd >= low) & (t_fwd <= high))
+    return within_envelope(motor, w_abs, t_fwd)
 
 
-def machine_torque_bounds(
-    motor: MotorMap, w_abs: FloatArray
-) -> tuple[BoolArray, FloatArray, FloatArray]:
-    """At ``|w|``: within the speed limit, and the feasible forward-frame torques
-    ``[-(T_gen + tol), T_mot + tol]`` (``|T| <= T_limit + tol`` of
-    `MotorMap.electrical_power_w`, with the sign of ``T`` choosing the envelope; negation
-    is exact, so the comparisons are those of the method)."""
+def within_envelope(motor: MotorMap, w_abs: FloatArray, t_fwd: FloatArray) -> BoolArray:
+    """At ``|w|`` (the envelope evaluated on its own shape): within the speed limit, and
+    the forward-frame torque in ``[-(T_gen + tol), T_mot + tol]`` (``|T| <= T_limit + tol``
+    of `MotorMap.electrical_power_w`, with the sign of ``T`` choosing the envelope;
+    negation is exact, so the comparisons are those of the method)."""
     env_x, env_abs, offset = motor._joint_envelope
     high = np.interp(w_abs, env_x, env_abs) + ENVELOPE_TOL_N_M
     low = -(np.interp(w_abs + offset, env_x, env_abs) + ENVELOPE_TOL_N_M)
-    return np.asarray(w_abs <= motor.max_speed_rad_per_s), low, high
+    speed_ok = w_abs <= motor.max_speed_rad_per_s
+    return np.asarray(speed_ok & (t_fwd >= low) & (t_fwd <= high))
 
 
 class AxlePoint(NamedTuple):
