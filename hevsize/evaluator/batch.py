@@ -4,18 +4,16 @@ The designs are processed in chunks of `chunk_size`; within a design everything 
 vectorised over time and candidates. With ``workers > 1`` the chunks are shared among that
 many processes (`concurrent.futures.ProcessPoolExecutor`): the work per design is array
 arithmetic on ~10^5 candidates, so the cores of the machine add up (the results are sent
-back as plain arrays). A leading design axis inside the candidate arrays, exploiting that
+back pickled). A leading design axis inside the candidate arrays, exploiting that
 scaled maps are affine in their scale factors, would remove the per-design Python overhead
 but not the arithmetic (docs/evaluator.md, "Speed").
 """
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from itertools import repeat
-from types import MappingProxyType
 from typing import Any
 
 from hevsize.cycles import Cycle
@@ -30,32 +28,11 @@ def _chunks(items: Sequence[Vehicle], size: int) -> Iterator[Sequence[Vehicle]]:
         yield items[start : start + size]
 
 
-def _portable(result: CycleResult) -> dict[str, Any]:
-    """The fields of `result` with plain dicts for its read-only mappings (picklable)."""
-    state = {f.name: getattr(result, f.name) for f in dataclasses.fields(result)}
-    state["steps"] = dict(result.steps)
-    state["diagnostics"] = dict(result.diagnostics)
-    return state
-
-
-def _restored(state: dict[str, Any]) -> CycleResult:
-    """The `CycleResult` of a `_portable` state (arrays read-only again)."""
-    for values in state["steps"].values():
-        values.setflags(write=False)
-    return CycleResult(
-        **{
-            **state,
-            "steps": MappingProxyType(state["steps"]),
-            "diagnostics": MappingProxyType(state["diagnostics"]),
-        }
-    )
-
-
 def _evaluate_chunk(
     chunk: Sequence[Vehicle], cycle: Cycle, options: dict[str, Any]
-) -> list[dict[str, Any]]:
-    """Worker: evaluate one chunk, results in portable form."""
-    return [_portable(evaluate(v, cycle, **options)) for v in chunk]
+) -> list[CycleResult]:
+    """Worker: evaluate one chunk (the results are pickled back, `CycleResult.__reduce__`)."""
+    return [evaluate(v, cycle, **options) for v in chunk]
 
 
 def evaluate_batch(
@@ -109,5 +86,5 @@ def evaluate_batch(
     chunks = list(_chunks(vehicles, size))
     with ProcessPoolExecutor(max_workers=min(workers, len(chunks))) as pool:
         for part in pool.map(_evaluate_chunk, chunks, repeat(cycle), repeat(options)):
-            results.extend(_restored(state) for state in part)
+            results.extend(part)
     return results

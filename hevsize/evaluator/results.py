@@ -7,7 +7,7 @@ appear only in the explicitly named ``fuel_l_per_100km``.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
@@ -149,6 +149,14 @@ class CycleResult:
     steps: Mapping[str, np.ndarray]
     diagnostics: Mapping[str, Any] = field(default_factory=dict)
 
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]:
+        """Pickle (e.g. back from a worker process of `evaluate_batch`) with plain dicts
+        for the read-only mappings, which cannot be pickled themselves."""
+        state = {f.name: getattr(self, f.name) for f in fields(self)}
+        state["steps"] = dict(self.steps)
+        state["diagnostics"] = dict(self.diagnostics)
+        return (_cycle_result, (state,))
+
     @property
     def fuel_l_per_100km(self) -> float:
         """Fuel consumption in the report unit L/100 km (NaN for a zero distance)."""
@@ -185,3 +193,12 @@ class CycleResult:
             "unmet_energy_j": self.unmet.energy_j,
             "audit_relative_residual": self.audit.relative_residual,
         }
+
+
+def _cycle_result(state: dict[str, Any]) -> CycleResult:
+    """A `CycleResult` from its pickled state: the per-step arrays read-only again."""
+    for values in state["steps"].values():
+        values.setflags(write=False)
+    steps = MappingProxyType(state["steps"])
+    diagnostics = MappingProxyType(state["diagnostics"])
+    return CycleResult(**{**state, "steps": steps, "diagnostics": diagnostics})
