@@ -141,6 +141,7 @@ def cycle_result_row(result: CycleResult) -> dict[str, Any]:
         "strategy": result.strategy,
         "distance_km": km,
         "fuel_l_per_100km": result.fuel_l_per_100km,
+        "fuel_soc_corrected_l_per_100km": result.fuel_soc_corrected_l_per_100km,
         "fuel_kg": result.fuel_mass_kg,
         "battery_dc_wh_per_km": result.battery_dc_energy_j / units.WH_TO_J / km,
         "delta_soc_pct": result.delta_soc_frac / units.PERCENT_TO_FRAC,

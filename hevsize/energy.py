@@ -10,11 +10,15 @@ Orchestration only (no equations): for each cycle,
   transitional cycle, SAE J1711 §3.x); then one charge-sustaining run; the results are
   utility-factor weighted (SAE J2841) by `hevsize.metrics.plugin_metrics`.
 
+The fuel of a charge-sustaining run is corrected to zero net energy change
+(`reported_fuel_kg`).
+
 Then the city/highway combination (55 % UDDS / 45 % HWFET) when both cycles were run.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -193,10 +197,20 @@ def recharge_energy_j(vehicle: Vehicle, result: CycleResult) -> float:
     return result.audit.battery_chemical_j / efficiency
 
 
+def reported_fuel_kg(result: CycleResult, *, grid: bool) -> float:
+    """The fuel a cycle's metrics use [kg]: a charge-sustaining run's fuel corrected to zero
+    net energy change (SAE J1711-2023 S-factor correction,
+    `CycleResult.fuel_soc_corrected_kg`) where the strategy gives the marginal value of
+    charge (ECMS), else the fuel as run (inside the ±1 % J1711 band). A run charged from the
+    grid (`grid`: charge-depleting, BEV) keeps its own: its battery energy is bought."""
+    corrected = result.fuel_soc_corrected_kg
+    return result.fuel_mass_kg if grid or math.isnan(corrected) else corrected
+
+
 def _metrics(vehicle: Vehicle, result: CycleResult, *, grid: bool) -> CycleMetrics:
     return cycle_metrics(
         result.distance_m,
-        result.fuel_mass_kg,
+        reported_fuel_kg(result, grid=grid),
         vehicle.fuel,
         result.battery_dc_energy_j,
         charger_efficiency_frac=vehicle.charger_efficiency_frac if grid else None,

@@ -113,6 +113,27 @@ def delta_charge_c(pt: Powertrain, tr: BatteryTrace) -> float:
     return float((tr.soc_frac[0] - tr.soc_frac[-1]) * pack.capacity_ah * AH_TO_C)
 
 
+def soc_corrected_fuel_kg(
+    fuel_kg: float, charge_drawn_c: float, fuel_per_charge_j_per_c: float, lhv_j_per_kg: float
+) -> float:
+    """Fuel of a charge-sustaining run corrected to zero net battery energy change [kg].
+
+    ``m_corr = m_f + s Voc(SOC_ref) ΔQ / LHV`` with ``ΔQ`` the net charge drawn (+ discharge)
+    and ``s Voc(SOC_ref)`` (`fuel_per_charge_j_per_c`) the fuel energy a coulomb is worth at
+    the margin. This is the S-factor correction of SAE J1711 (2023 revision): charge-
+    sustaining results are corrected to zero NEC by a dimensionless S, the ratio of marginal
+    fuel energy to marginal NEC (SAE paper 2026-01-0422 puts practical values near 3). Here
+    S is the vehicle's own: the ECMS equivalence factor ``s`` is the co-state of the
+    Pontryagin minimum principle, the marginal fuel energy per unit of battery (chemical)
+    energy at the optimum (Onori, Serrao & Rizzoni, *Hybrid Electric Vehicles: Energy
+    Management Strategies*, Springer 2016, ch. 5; Serrao, Onori & Rizzoni, J. Dyn. Syst.
+    Meas. Control 133(3) 031012, 2011). The correction is first order: fuel against NEC is
+    convex (a Pareto front), so the tangent slightly undershoots it, by ~0.1 % for |NEC| up
+    to ~2 % of the fuel energy (docs/validation.md).
+    """
+    return fuel_kg + fuel_per_charge_j_per_c * charge_drawn_c / lhv_j_per_kg
+
+
 def _unmet(steps: Steps, deficit_w: np.ndarray) -> UnmetDemand:
     over = deficit_w > DEFICIT_THRESHOLD_W
     if not np.any(over):
@@ -165,10 +186,12 @@ def assemble(
     on_unmet: str = "report",
     rescale: Repair | None = None,
     traced: tuple[np.ndarray, BatteryTrace] | None = None,
+    fuel_per_charge_j_per_c: float = float("nan"),
 ) -> CycleResult:
     """Battery limits at the actual SOC (`limits.enforce_battery_limits`), battery trace,
     audit and summary of the chosen points (`traced`: a terminal power and its trace the
-    strategy computed, see `battery_tracer`)."""
+    strategy computed, see `battery_tracer`; `fuel_per_charge_j_per_c`: the marginal value
+    of charge for `soc_corrected_fuel_kg`, NaN where the strategy has none)."""
     veh = pt.vehicle
     tracer = battery_tracer(pt, steps, soc0, start_energy_j, traced)
     points, passes = enforce_battery_limits(pt, steps, points, tracer, rescale)
@@ -196,6 +219,7 @@ def assemble(
         strategy,
         n_starts,
         equivalence_factor,
+        fuel_per_charge_j_per_c,
         diagnostics or {},
     )
 
@@ -210,14 +234,23 @@ def _result(
     strategy: str,
     n_starts: int,
     equivalence_factor: float,
+    fuel_per_charge_j_per_c: float,
     diagnostics: dict[str, object],
 ) -> CycleResult:
     veh, dt, v = pt.vehicle, steps.dt_s, steps.speed_m_per_s
     fuel_kg = float(np.sum(arrays["fuel_rate_g_per_s"] * dt)) * 1e-3
     pack = veh.battery
     soc = tr.soc_frac
-    nec_j = delta_charge_c(pt, tr) * (pack.nominal_voltage_v if pack else 0.0)
+    charge_c = delta_charge_c(pt, tr)
+    nec_j = charge_c * (pack.nominal_voltage_v if pack else 0.0)
     fuel_j = fuel_kg * veh.fuel.lhv_j_per_kg
+    corrected_kg = (
+        fuel_kg  # nothing to trade: no battery, or no engine to make up for it
+        if pack is None or veh.engine is None
+        else soc_corrected_fuel_kg(
+            fuel_kg, charge_c, fuel_per_charge_j_per_c, veh.fuel.lhv_j_per_kg
+        )
+    )
     braking = np.maximum(-steps.power_w, 0.0)
     braking_mode = arrays["mode"] == Mode.braking
     regen = np.where(
@@ -238,6 +271,7 @@ def _result(
         distance_m=float(np.sum(v * dt)),
         fuel_mass_kg=fuel_kg,
         fuel_volume_m3=fuel_kg / veh.fuel.density_kg_per_m3,
+        fuel_soc_corrected_kg=corrected_kg,
         soc_initial_frac=float(soc[0]),
         soc_final_frac=float(soc[-1]),
         delta_soc_frac=float(soc[-1] - soc[0]) if pack else 0.0,

@@ -87,6 +87,13 @@ class CycleResult:
         Fuel burned [kg].
     fuel_volume_m3
         Fuel burned [m^3] (mass / density).
+    fuel_soc_corrected_kg
+        Fuel corrected to zero net battery energy change, SAE J1711-2023 [kg].
+        The S-factor correction with the ECMS equivalence factor as S
+        (`hevsize.evaluator.assemble.soc_corrected_fuel_kg`): the figure to compare
+        charge-sustaining designs by. Equal to `fuel_mass_kg` without a battery or an
+        engine; NaN where no single equivalence factor held (rule-based or adaptive
+        strategy, a charge-depleting part, the SOC-window guard).
     soc_initial_frac, soc_final_frac, delta_soc_frac
         SOC at the start, at the end, and the change [-].
     soc_min_frac, soc_max_frac
@@ -129,6 +136,7 @@ class CycleResult:
     distance_m: float
     fuel_mass_kg: float
     fuel_volume_m3: float
+    fuel_soc_corrected_kg: float
     soc_initial_frac: float
     soc_final_frac: float
     delta_soc_frac: float
@@ -165,6 +173,16 @@ class CycleResult:
         return self.fuel_volume_m3 / L_TO_M3 / (self.distance_m / (100.0 * KM_TO_M))
 
     @property
+    def fuel_soc_corrected_l_per_100km(self) -> float:
+        """`fuel_soc_corrected_kg` in L/100 km, through the density of the fuel burned (NaN
+        where it is NaN, the distance is zero, or no fuel was burned to give the density)."""
+        if self.fuel_soc_corrected_kg == self.fuel_mass_kg:
+            return self.fuel_l_per_100km
+        if self.fuel_mass_kg <= 0.0:
+            return float("nan")
+        return self.fuel_l_per_100km * (self.fuel_soc_corrected_kg / self.fuel_mass_kg)
+
+    @property
     def modes(self) -> list[str]:
         """Mode name of each step."""
         return [Mode(int(m)).name for m in self.steps["mode"]]
@@ -184,6 +202,7 @@ class CycleResult:
             "distance_m": self.distance_m,
             "fuel_mass_kg": self.fuel_mass_kg,
             "fuel_l_per_100km": self.fuel_l_per_100km,
+            "fuel_soc_corrected_l_per_100km": self.fuel_soc_corrected_l_per_100km,
             "delta_soc_frac": self.delta_soc_frac,
             "battery_dc_energy_j": self.battery_dc_energy_j,
             "nec_frac": self.nec_frac,

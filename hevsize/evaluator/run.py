@@ -106,9 +106,9 @@ def evaluate(
             start_energy_j=engine_start_energy_j,
         )
         points, s, diagnostics = out.points, out.equivalence_factor, out.diagnostics
-        rescale, traced = out.rescale, out.traced
+        rescale, traced, marginal = out.rescale, out.traced, out.fuel_per_charge_j_per_c
     else:
-        rescale, traced = None, None
+        rescale, traced, marginal = None, None, float("nan")
         points, diagnostics = run_rule_based(
             pt,
             steps,
@@ -131,4 +131,5 @@ def evaluate(
         on_unmet=on_unmet,
         rescale=rescale,
         traced=traced,
+        fuel_per_charge_j_per_c=marginal,
     )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +44,10 @@ class EcmsOutcome:
     rescale: Repair | None = None
     #: The terminal power of the chosen points and its battery trace, when computed.
     traced: tuple[np.ndarray, BatteryTrace] | None = None
+    #: Fuel energy one coulomb drawn from the battery is worth at the margin,
+    #: ``s Voc(SOC_ref)`` [J/C], when one equivalence factor held over a charge-sustaining
+    #: run (`hevsize.evaluator.assemble.soc_corrected_fuel_kg`); NaN otherwise.
+    fuel_per_charge_j_per_c: float = float("nan")
 
 
 def run_ecms(
@@ -84,11 +88,17 @@ def run_ecms(
             {"adaptive": True},
             candidate_rescale(sets, choices),
         )
+    voc_ref_v = float(pt.vehicle.battery.voc_v(soc_target))
     if params.equivalence_factor is not None:
         s = np.full(n, params.equivalence_factor)
         k = choose(sets, s)
+        marginal = float("nan") if charge_depleting else params.equivalence_factor * voc_ref_v
         return EcmsOutcome(
-            chosen_points(sets, k, n), params.equivalence_factor, {}, candidate_rescale(sets, k)
+            chosen_points(sets, k, n),
+            params.equivalence_factor,
+            {},
+            candidate_rescale(sets, k),
+            fuel_per_charge_j_per_c=marginal,
         )
     window = np.ones(n)
     base = np.full(n, params.cd_equivalence_factor)
@@ -104,9 +114,13 @@ def run_ecms(
             rescale = candidate_rescale(sets, depleting)
             return EcmsOutcome(points, params.cd_equivalence_factor, diagnostics, rescale)
         window = (np.arange(n) >= below[0]).astype(float)
-    return _charge_sustaining(
+    outcome = _charge_sustaining(
         pt, steps, params, sets, base, window, soc0, start_energy_j, diagnostics
     )
+    if charge_depleting or outcome.diagnostics["window_guard"]:
+        return outcome  # s changed during the run: no single marginal value
+    marginal = outcome.equivalence_factor * voc_ref_v
+    return replace(outcome, fuel_per_charge_j_per_c=marginal)
 
 
 def _charge_sustaining(

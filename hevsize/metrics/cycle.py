@@ -27,7 +27,8 @@ A cycle that ends with more charge than it started (:math:`E_{DC} < 0`, e.g. a
 charge-sustaining cycle ending slightly high) draws nothing from the grid and earns no
 credit. For a vehicle that is not charged from the grid pass ``charger_efficiency_frac=None``:
 its grid energy is zero and a non-zero :math:`E_{DC}` is only reported, since a hybrid's SOC
-imbalance is corrected on the fuel side (SAE J1711), not bought from the grid.
+imbalance is corrected on the fuel side (SAE J1711; `hevsize.energy.reported_fuel_kg` passes
+the corrected fuel), not bought from the grid.
 
 MPGe
 ----

@@ -246,6 +246,7 @@ def _cycles(tables: ReportTables) -> str:
         "SOC end [%]",
         "ΔSOC [%]",
         "NEC [%]",
+        "fuel as run [L/100 km]",
         "engine on [%]",
         "engine starts [-]",
         "regen recovered [%]",
@@ -253,7 +254,13 @@ def _cycles(tables: ReportTables) -> str:
     ]
     return (
         "Backward (quasi-static) evaluation of each cycle; `cycles.csv` has every "
-        "column.\n\n" + markdown_table(frame, main) + "\n" + markdown_table(frame, soc)
+        "column. The fuel of a charge-sustaining ECMS run is corrected to zero net energy "
+        "change (SAE J1711-2023 S-factor correction, with the run's equivalence factor as "
+        "S); *fuel as run* is the uncorrected figure, whose NEC the charge-sustaining search "
+        "only brings inside ±1 %.\n\n"
+        + markdown_table(frame, main)
+        + "\n"
+        + markdown_table(frame, soc)
     )
 
 

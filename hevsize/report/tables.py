@@ -504,7 +504,9 @@ def _cycle_row(name: str, result: CycleResult, metrics: CycleMetrics | None) -> 
         "strategy": result.strategy,
         "duration [s]": result.duration_s,
         "distance [km]": result.distance_m / units.KM_TO_M,
-        "fuel [L/100 km]": result.fuel_l_per_100km,
+        # the metrics' fuel: corrected to zero NEC on charge-sustaining runs
+        "fuel [L/100 km]": m.fuel_l_per_100km if m else result.fuel_l_per_100km,
+        "fuel as run [L/100 km]": result.fuel_l_per_100km,
         "fuel [mpg US]": m.mpg_us if m else nan,
         "CO2 [g/km]": m.co2_g_per_km if m else nan,
         "fuel energy [Wh/km]": m.fuel_energy_wh_per_km if m else nan,
