@@ -18,7 +18,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from evaluator_vehicles import p2_p4_design, vehicle
 
 from hevsize.cycles import load_cycle
-from hevsize.evaluator import evaluate, evaluate_batch
+from hevsize.evaluator import EcmsParams, evaluate, evaluate_batch
+from hevsize.evaluator.candidates import CandidateGrid
 from hevsize.vehicle import Vehicle
 
 
@@ -71,6 +72,20 @@ def main() -> None:
         (
             "(4) P2+P4, UDDS, rule-based",
             median_s(lambda: evaluate(hybrid, udds, strategy="rule_based"), args.runs),
+            float("nan"),
+        )
+    )
+    # Not an issue case: the coarse grid of docs/validation.md (3 shares x 5 levels), which
+    # costs 0.06-0.17 % of corrected fuel against the default.
+    coarse = EcmsParams(
+        grid=CandidateGrid(
+            front_share_frac=(0.0, 0.5, 1.0), engine_torque_frac=(0.2, 0.4, 0.6, 0.8, 1.0)
+        )
+    )
+    rows.append(
+        (
+            "(2) with the coarse grid (3 shares x 5 levels)",
+            median_s(lambda: evaluate(hybrid, udds, strategy=coarse), args.runs),
             float("nan"),
         )
     )

@@ -2,7 +2,8 @@
 
 * EV consumption: charge-depleting (EV) run on the named cycle from the top of the window;
 * EV range: the cycle repeated until the SOC reaches the bottom of the window;
-* charge-sustaining fuel and energy per distance, for the tank and the budgets;
+* charge-sustaining fuel and energy per distance, for the tank and the budgets (fuel
+  corrected to zero net energy change, `hevsize.energy.reported_fuel_kg`);
 * UF-weighted figures for plug-ins (SAE J2841 fleet utility factor, `hevsize.metrics`).
 
 The cycle evaluations are the expensive part of a sizing run; they are few (one per
@@ -18,6 +19,7 @@ from functools import cache
 import numpy as np
 
 from hevsize.cycles import Cycle, load_cycle
+from hevsize.energy import reported_fuel_kg
 from hevsize.evaluator import CycleResult, evaluate
 from hevsize.metrics import fuel_energy_j, utility_factor_frac, weighted_per_distance
 from hevsize.roadload import Glider, wheel_demand, wheel_energy_summary
@@ -69,9 +71,11 @@ def ev_energy_j_per_m(vehicle: Vehicle, cycle: str, strategy: str = "ecms") -> f
 
 
 def cs_fuel_m3_per_m(vehicle: Vehicle, cycle: str, strategy: str = "ecms") -> float:
-    """Charge-sustaining fuel volume per distance [m³/m]."""
+    """Charge-sustaining fuel volume per distance [m³/m], corrected to zero net energy
+    change where the strategy allows (`hevsize.energy.reported_fuel_kg`)."""
     result = _run(vehicle, cycle, "cs", strategy)
-    return result.fuel_volume_m3 / result.distance_m
+    fuel_kg = reported_fuel_kg(result, grid=False)
+    return fuel_kg / vehicle.fuel.density_kg_per_m3 / result.distance_m
 
 
 @dataclass(frozen=True)
@@ -154,7 +158,8 @@ class Consumption:
     fuel_m3_per_m
         Fuel volume per distance [m³/m].
     energy_j_per_m
-        Fuel energy (LHV) + net battery DC energy per distance [J/m].
+        Fuel energy (LHV) + net battery DC energy per distance [J/m] (a charge-sustaining
+        run with corrected fuel: its fuel energy alone, see `_figures`).
     utility_factor_frac
         UF weight of the charge-depleting part (0 for non-plug-ins) [-].
     unmet_energy_j
@@ -181,20 +186,26 @@ def consumption(vehicle: Vehicle, cycle: str, strategy: str = "ecms") -> Consump
     )
 
 
-def _figures(vehicle: Vehicle, result: CycleResult) -> tuple[float, float]:
-    fuel_j = float(fuel_energy_j(result.fuel_mass_kg, vehicle.fuel)) if vehicle.engine else 0.0
-    energy = (fuel_j + result.battery_dc_energy_j) / result.distance_m
-    return result.fuel_volume_m3 / result.distance_m, energy
+def _figures(vehicle: Vehicle, result: CycleResult, *, grid: bool) -> tuple[float, float]:
+    """Fuel volume and fuel + battery DC energy per distance of a run; a charge-sustaining
+    run (`grid` False) with its fuel corrected to zero net energy change counts no battery
+    energy, the correction having priced it in."""
+    fuel_kg = reported_fuel_kg(result, grid=grid)
+    fuel_j = float(fuel_energy_j(fuel_kg, vehicle.fuel)) if vehicle.engine else 0.0
+    corrected = not grid and not math.isnan(result.fuel_soc_corrected_kg)
+    battery_j = 0.0 if corrected else result.battery_dc_energy_j
+    energy = (fuel_j + battery_j) / result.distance_m
+    return fuel_kg / vehicle.fuel.density_kg_per_m3 / result.distance_m, energy
 
 
 def _one_cycle(vehicle: Vehicle, cycle: str, strategy: str) -> Consumption:
     bev = vehicle.engine is None
     cs = _run(vehicle, cycle, "ev" if bev else "cs", strategy)
-    fuel_cs, energy_cs = _figures(vehicle, cs)
+    fuel_cs, energy_cs = _figures(vehicle, cs, grid=bev)
     if not vehicle.plug_in or vehicle.battery is None:
         return Consumption(fuel_cs, energy_cs, 0.0, cs.unmet.energy_j)
     cd = _run(vehicle, cycle, "ev", strategy)
-    fuel_cd, energy_cd = _figures(vehicle, cd)
+    fuel_cd, energy_cd = _figures(vehicle, cd, grid=True)
     cd_range = vehicle.battery.usable_energy_j / max(cd.battery_dc_energy_j / cd.distance_m, 1e-9)
     uf = float(utility_factor_frac(cd_range))
     return Consumption(
