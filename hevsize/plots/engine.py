@@ -36,6 +36,12 @@ BSFC_LEVELS_G_PER_KWH: tuple[float, ...] = (
     450,
     500,
 )
+#: zlib level of the PNG files: level 1 encodes a map figure in about two thirds of the
+#: time of the default 6, for files about 10 % larger (same pixels: PNG is lossless).
+PNG_COMPRESS_LEVEL: int = 1
+#: Title height [axes fraction]. Given explicitly, so matplotlib does not measure every tick
+#: label at draw time to lift the title over top ticks, which no figure here has.
+TITLE_Y: float = 1.0
 
 
 class _Engine(Protocol):
@@ -74,7 +80,7 @@ def save_png(fig: Figure, path: str | os.PathLike[str]) -> Path:
         raise InputError(located(str(target), None, "is a folder; give a .png file name"))
     tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
     try:
-        fig.savefig(tmp, format="png")
+        fig.savefig(tmp, format="png", pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
         os.replace(tmp, target)
     except OSError as error:
         raise InputError(located(str(target), None, f"cannot write: {error.strerror}")) from None
@@ -126,7 +132,9 @@ def draw_engine_map(
     ax.set_xlabel("engine speed [rpm]")
     ax.set_ylabel("torque [N·m]")
     if title:
-        ax.set_title(f"{engine.name} — {engine.max_power_w / KW_TO_W:.1f} kW; BSFC [g/kWh]")
+        ax.set_title(
+            f"{engine.name} — {engine.max_power_w / KW_TO_W:.1f} kW; BSFC [g/kWh]", y=TITLE_Y
+        )
     if legend:
         ax.legend(loc="lower right", fontsize=8)
     ax.grid(True, lw=0.3, alpha=0.5)

@@ -7,14 +7,16 @@ can overlay operating points; `plot_motor_map` writes the map alone to a PNG fil
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from hevsize.components.battery import CellModel
 from hevsize.components.motor import MotorMap
-from hevsize.plots.engine import new_figure, save_png
+from hevsize.plots.engine import TITLE_Y, new_figure, save_png
 from hevsize.units import KW_TO_W, RPM_TO_RAD_PER_S
 
 if TYPE_CHECKING:
@@ -24,10 +26,43 @@ if TYPE_CHECKING:
 EFFICIENCY_LEVELS_FRAC: tuple[float, ...] = (0.70, 0.75, 0.80, 0.85, 0.88, 0.90, 0.92, 0.94, 0.96)
 
 
+@dataclass(frozen=True)
+class EfficiencyGrid:
+    """Efficiency of a machine on a speed × torque grid, the background of its map.
+
+    Attributes
+    ----------
+    speed_rad_per_s
+        Grid speeds [rad/s], shape ``(n_speed,)``.
+    torque_n_m
+        Grid torques [N·m], shape ``(n_torque,)``, generating limit to motoring limit.
+    efficiency_frac
+        Efficiency [-], shape ``(n_torque, n_speed)``; NaN outside the peak envelope, at
+        zero speed and at zero torque.
+    """
+
+    speed_rad_per_s: NDArray[np.float64]
+    torque_n_m: NDArray[np.float64]
+    efficiency_frac: NDArray[np.float64]
+
+
+def efficiency_grid(motor: MotorMap, n_speed: int = 200, n_torque: int = 201) -> EfficiencyGrid:
+    """Evaluate `motor`'s efficiency on a grid over both quadrants of its envelope."""
+    speed = np.linspace(0.0, motor.max_speed_rad_per_s, n_speed)
+    torque = np.linspace(
+        float(np.min(motor.envelope_gen_torque_n_m)), motor.max_peak_torque_n_m, n_torque
+    )
+    t, w = np.meshgrid(torque, speed, indexing="ij")
+    _, feasible = motor.electrical_power_w(w, t)
+    eta = np.where(feasible & (w > 0) & (t != 0), motor.efficiency_frac(w, t), np.nan)
+    return EfficiencyGrid(speed, torque, eta)
+
+
 def draw_motor_map(
     ax: Axes,
     motor: MotorMap,
     *,
+    grid: EfficiencyGrid | None = None,
     colorbar: bool = True,
     legend: bool = True,
     title: bool = True,
@@ -41,21 +76,18 @@ def draw_motor_map(
         outside the peak envelope stay blank.
     motor
         The machine.
+    grid
+        `motor`'s `efficiency_grid`; evaluated here when None. Figures with one panel per
+        cycle evaluate it once and pass it to every panel.
     colorbar, legend, title
         Whether to add a colour bar (beside `ax`), the legend and the title.
     """
-    speed = np.linspace(0.0, motor.max_speed_rad_per_s, 200)
-    t_top = motor.max_peak_torque_n_m
-    t_bottom = float(np.min(motor.envelope_gen_torque_n_m))
-    torque = np.linspace(t_bottom, t_top, 201)
-    w, t = np.meshgrid(speed, torque, indexing="ij")
-    _, feasible = motor.electrical_power_w(w, t)
-    eta = np.where(feasible & (w > 0) & (t != 0), motor.efficiency_frac(w, t), np.nan)
+    if grid is None:
+        grid = efficiency_grid(motor)
+    speed, torque, eta = grid.speed_rad_per_s, grid.torque_n_m, grid.efficiency_frac
     rpm = speed / RPM_TO_RAD_PER_S
-    filled = ax.contourf(rpm, torque, eta.T, levels=[*EFFICIENCY_LEVELS_FRAC, 1.0], cmap="viridis")
-    lines = ax.contour(
-        rpm, torque, eta.T, levels=EFFICIENCY_LEVELS_FRAC, colors="k", linewidths=0.5
-    )
+    filled = ax.contourf(rpm, torque, eta, levels=[*EFFICIENCY_LEVELS_FRAC, 1.0], cmap="viridis")
+    lines = ax.contour(rpm, torque, eta, levels=EFFICIENCY_LEVELS_FRAC, colors="k", linewidths=0.5)
     ax.clabel(lines, fmt="%.2f", fontsize=7)
     if colorbar:
         ax.figure.colorbar(
@@ -73,7 +105,8 @@ def draw_motor_map(
     if title:
         ax.set_title(
             f"{motor.name}: peak {motor.peak_power_w / KW_TO_W:.1f} kW, "
-            f"continuous {motor.continuous_power_w / KW_TO_W:.1f} kW"
+            f"continuous {motor.continuous_power_w / KW_TO_W:.1f} kW",
+            y=TITLE_Y,
         )
     if legend:
         ax.legend(loc="upper right")
@@ -114,6 +147,7 @@ def plot_cell(cell: CellModel, path: str | os.PathLike[str]) -> Path:
     right.set_ylabel("resistance [mΩ]", color="r")
     right.legend(loc="upper center")
     ax.set_title(
-        f"{cell.name} ({cell.chemistry}), {cell.capacity_ah:g} A·h, {cell.temperature_c:g} °C"
+        f"{cell.name} ({cell.chemistry}), {cell.capacity_ah:g} A·h, {cell.temperature_c:g} °C",
+        y=TITLE_Y,
     )
     return save_png(fig, path)

@@ -19,8 +19,8 @@ from hevsize import units
 from hevsize.components.engine import EngineMap
 from hevsize.components.motor import MotorMap
 from hevsize.performance import PerformanceReport, tractive_effort_curves
-from hevsize.plots.engine import draw_engine_map, new_figure, save_png
-from hevsize.plots.motor import draw_motor_map
+from hevsize.plots.engine import TITLE_Y, draw_engine_map, new_figure, save_png
+from hevsize.plots.motor import EfficiencyGrid, draw_motor_map, efficiency_grid
 from hevsize.report.tables import MACHINE_POSITIONS
 from hevsize.vehicle import Vehicle
 
@@ -37,6 +37,10 @@ TRACTIVE_EFFORT_POINTS: int = 300
 MAX_MARKER_AREA_PT2: float = 120.0
 #: Bins per axis in which operating points are gathered before the time-weighted scatter.
 OPERATING_POINT_BINS: int = 60
+#: Speed × torque points of the efficiency grid behind the machine operating points,
+#: evaluated once per figure; as fine as the engine panels' grid, and at panel size the
+#: fills and lines match those of the 200 × 201 grid of `plot_motor_map` (labels sit elsewhere).
+MACHINE_GRID_POINTS: tuple[int, int] = (120, 121)
 _N_PER_KN = 1000.0  # N in one kN (SI prefix)
 
 
@@ -91,7 +95,8 @@ def plot_tractive_effort(vehicle: Vehicle, perf: PerformanceReport, path: Path) 
     ax.set_ylabel("wheel force [kN]")
     ax.set_title(
         f"{vehicle.name}: tractive effort at {perf.soc_frac / units.PERCENT_TO_FRAC:.0f}"
-        " % SOC, test mass"
+        " % SOC, test mass",
+        y=TITLE_Y,
     )
     ax.legend(loc="upper right", fontsize=8, ncol=2)
     ax.grid(True, lw=0.3, alpha=0.6)
@@ -142,7 +147,8 @@ def plot_acceleration(vehicle: Vehicle, perf: PerformanceReport, path: Path) -> 
     ax.set_ylabel("vehicle speed [km/h]")
     ax.set_title(
         f"{vehicle.name}: acceleration (level road, test mass, "
-        f"{perf.soc_frac / units.PERCENT_TO_FRAC:.0f} % SOC)"
+        f"{perf.soc_frac / units.PERCENT_TO_FRAC:.0f} % SOC)",
+        y=TITLE_Y,
     )
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(True, lw=0.3, alpha=0.6)
@@ -171,6 +177,7 @@ def _soc_axes(ax: Axes, name: str, result: CycleResult, vehicle: Vehicle) -> Non
         f"{name}: ΔSOC {result.delta_soc_frac / units.PERCENT_TO_FRAC:+.2f} %, "
         f"engine on {result.engine_on_frac / units.PERCENT_TO_FRAC:.0f} % of the time",
         fontsize=9,
+        y=TITLE_Y,
     )
     ax.grid(True, lw=0.3, alpha=0.6)
 
@@ -270,7 +277,9 @@ def _engine_panel(ax: Axes, engine: EngineMap, name: str, result: CycleResult) -
     work_j = float(np.sum(np.maximum(speed * torque, 0.0) * dt))
     mean = f", mean BSFC {fuel_g / work_j * units.KWH_TO_J:.0f} g/kWh" if work_j > 0 else ""
     ax.set_title(
-        f"{name}: engine on {result.engine_on_frac / units.PERCENT_TO_FRAC:.0f} %{mean}", fontsize=9
+        f"{name}: engine on {result.engine_on_frac / units.PERCENT_TO_FRAC:.0f} %{mean}",
+        fontsize=9,
+        y=TITLE_Y,
     )
 
 
@@ -291,20 +300,24 @@ def plot_engine_points(
     return save_png(fig, path)
 
 
-def _machine_panel(ax: Axes, motor: MotorMap, prefix: str, name: str, result: CycleResult) -> None:
+def _machine_panel(
+    ax: Axes, motor: MotorMap, grid: EfficiencyGrid, prefix: str, name: str, result: CycleResult
+) -> None:
     steps = result.steps
     torque = np.asarray(steps[f"{prefix}_torque_n_m"])
     used = torque != 0.0
     speed = np.asarray(steps[f"{prefix}_speed_rad_per_s"])[used]
     dt = np.asarray(steps["dt_s"])[used]
-    draw_motor_map(ax, motor, colorbar=False, legend=False, title=False)
+    draw_motor_map(ax, motor, grid=grid, colorbar=False, legend=False, title=False)
     x, y, time = time_weighted_points(speed / units.RPM_TO_RAD_PER_S, torque[used], dt)
     _scatter(ax, x, y, time)
     power = np.asarray(steps[f"{prefix}_electrical_power_w"])[used]
     drive = float(np.sum(np.maximum(power, 0.0) * dt)) / units.KWH_TO_J
     regen = float(np.sum(np.maximum(-power, 0.0) * dt)) / units.KWH_TO_J
     ax.set_title(
-        f"{name}: {drive:.2f} kWh drawn, {regen:.2f} kWh regenerated (electrical)", fontsize=9
+        f"{name}: {drive:.2f} kWh drawn, {regen:.2f} kWh regenerated (electrical)",
+        fontsize=9,
+        y=TITLE_Y,
     )
 
 
@@ -314,9 +327,10 @@ def plot_machine_points(
     """Operating points of one machine on its efficiency map, one panel per cycle."""
     motor = vehicle.machines[position]
     label, prefix = MACHINE_POSITIONS[position]
+    grid = efficiency_grid(motor, *MACHINE_GRID_POINTS)
     fig, axes = _panels(len(cycles), 6.5, 4.8)
     for ax, (name, result) in zip(axes, cycles.items(), strict=True):
-        _machine_panel(ax, motor, prefix, name, result)
+        _machine_panel(ax, motor, grid, prefix, name, result)
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8)
     fig.suptitle(
