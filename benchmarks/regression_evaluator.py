@@ -42,6 +42,7 @@ SUMMARY = (
     "infeasible_steps",
     "battery_limit_steps",
     "equivalence_factor",
+    "fuel_soc_corrected_kg",
 )
 DEFAULT_FILE = ROOT / "benchmarks" / "regression_baseline.npz"
 
@@ -116,6 +117,10 @@ def check(path: Path, rtol: float) -> int:
     recorded = {k.split("|", 1)[0] for k in old}
     added = sorted({k.split("|", 1)[0] for k in new} - recorded)
     new = {k: v for k, v in new.items() if k.split("|", 1)[0] in recorded}
+    # Likewise quantities added since (e.g. the zero-NEC corrected fuel).
+    known = {k.split("|", 1)[1] for k in old}
+    added_quantities = sorted({k.split("|", 1)[1] for k in new} - known)
+    new = {k: v for k, v in new.items() if k.split("|", 1)[1] in known}
     worst: dict[str, tuple[float, str]] = {}
     for key in sorted(set(old) | set(new)):
         quantity = key.split("|", 1)[1]
@@ -133,6 +138,11 @@ def check(path: Path, rtol: float) -> int:
     print(f"{n_cases} cases, {len(worst)} quantities, {failed} above rtol {rtol:g}")
     if added:
         print(f"{len(added)} cases not in the recording (not compared): {', '.join(added)}")
+    if added_quantities:
+        print(
+            f"{len(added_quantities)} quantities not in the recording (not compared): "
+            + ", ".join(added_quantities)
+        )
     return 1 if failed else 0
 
 
