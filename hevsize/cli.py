@@ -179,7 +179,10 @@ def _header(key: str) -> str:
 
 
 def _cell(value: Any) -> str:
+    """A table cell; a figure that does not apply (NaN) shows as a dash."""
     if isinstance(value, float):
+        if math.isnan(value):
+            return "–"
         return f"{value:,.4g}" if abs(value) < 1e4 else f"{value:,.0f}"
     return str(value)
 

@@ -200,6 +200,19 @@ def test_evaluate_prints_a_row_per_cycle_and_writes_csvs(tmp_path: Path) -> None
     ]
 
 
+def test_evaluate_shows_both_fuels_and_a_dash_where_one_does_not_apply() -> None:
+    spec = str(SPECS / "vehicle_p2_p4_hybrid_suv.yaml")
+    ecms = runner.invoke(app, ["evaluate", spec, "-c", "udds", "--format", "json"])
+    row = json.loads(ecms.stdout)[0]
+    # ECMS: the fuel corrected to zero NEC moves by about s x NEC (s ~ 3) from the raw one
+    shift = row["fuel_soc_corrected_l_per_100km"] / row["fuel_l_per_100km"] - 1.0
+    assert shift == pytest.approx(3.0 * row["nec_pct"] / 100.0, rel=0.25)
+    rule = runner.invoke(app, ["evaluate", spec, "-c", "udds", "--strategy", "rule"])
+    assert rule.exit_code == 0, rule.output
+    assert "nan" not in rule.stdout  # the rule-based run has no corrected fuel: a dash
+    assert "–" in rule.stdout
+
+
 def test_evaluate_refuses_a_foreign_output_folder(tmp_path: Path) -> None:
     out = tmp_path / "mine"
     out.mkdir()
