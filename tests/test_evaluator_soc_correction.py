@@ -97,6 +97,29 @@ def test_independent_of_the_search_tolerance() -> None:
     assert tight.fuel_soc_corrected_kg == pytest.approx(loose.fuel_soc_corrected_kg, rel=1e-3)
 
 
+@pytest.mark.parametrize(("name", "cycle"), [("p2_p4", "udds"), ("p2_p4", "hwfet"), ("p2", "us06")])
+def test_fixed_equivalence_factors_inside_and_outside_the_nec_window(name: str, cycle: str) -> None:
+    """Runs at fixed equivalence factors 0.25-3 % off the charge-sustaining one: inside the
+    ±2 % NEC window (SAE J1711-2023) the corrected fuel agrees with the charge-sustaining
+    run's to 0.3 % (measured worst 0.25 %, P2 US06 at -1.6 % NEC); outside it is NaN (measured
+    beyond: +1.1 % error at -4.3 % NEC, +4.7 % at -5.4 %, P2+P4 HWFET)."""
+    v, cyc = vehicle(name), load_cycle(cycle)
+    reference = evaluate(v, cyc)
+    inside = outside = 0
+    for factor in (0.97, 0.99, 0.995, 0.9975, 1.0025, 1.005, 1.01, 1.03):
+        strategy = EcmsParams(equivalence_factor=reference.equivalence_factor * factor)
+        run = evaluate(v, cyc, strategy=strategy)
+        if abs(run.nec_frac) <= 0.02:
+            inside += 1
+            assert run.fuel_soc_corrected_kg == pytest.approx(
+                reference.fuel_soc_corrected_kg, rel=3e-3
+            )
+        else:
+            outside += 1
+            assert math.isnan(run.fuel_soc_corrected_kg)
+    assert inside >= 2 and outside >= 1
+
+
 def test_where_no_correction_applies() -> None:
     udds = load_cycle("udds")
     for name in ("conventional", "bev"):

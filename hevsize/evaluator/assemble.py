@@ -113,6 +113,14 @@ def delta_charge_c(pt: Powertrain, tr: BatteryTrace) -> float:
     return float((tr.soc_frac[0] - tr.soc_frac[-1]) * pack.capacity_ah * AH_TO_C)
 
 
+#: Largest |NEC| / fuel energy at which the zero-NEC correction is given [-]: the window
+#: SAE J1711-2023 allows with its S-factor correction (±2 %, SAE paper 2026-01-0422). Inside
+#: it the correction agrees with the charge-sustaining one to ≤ 0.3 % (measured on runs at
+#: fixed equivalence factors, docs/validation.md); beyond, on the charging side, the SOC
+#: window's charge limits bend the fuel-NEC front (+1.1 % at -4.3 %, +4.7 % at -5.4 %).
+SOC_CORRECTION_MAX_NEC_FRAC: float = 0.02
+
+
 def soc_corrected_fuel_kg(
     fuel_kg: float, charge_drawn_c: float, fuel_per_charge_j_per_c: float, lhv_j_per_kg: float
 ) -> float:
@@ -129,7 +137,8 @@ def soc_corrected_fuel_kg(
     Management Strategies*, Springer 2016, ch. 5; Serrao, Onori & Rizzoni, J. Dyn. Syst.
     Meas. Control 133(3) 031012, 2011). The correction is first order: fuel against NEC is
     convex (a Pareto front), so the tangent slightly undershoots it, by ~0.1 % for |NEC| up
-    to ~2 % of the fuel energy (docs/validation.md).
+    to ~2 % of the fuel energy (docs/validation.md); `_result` gives it only within
+    `SOC_CORRECTION_MAX_NEC_FRAC`.
     """
     return fuel_kg + fuel_per_charge_j_per_c * charge_drawn_c / lhv_j_per_kg
 
@@ -244,13 +253,14 @@ def _result(
     charge_c = delta_charge_c(pt, tr)
     nec_j = charge_c * (pack.nominal_voltage_v if pack else 0.0)
     fuel_j = fuel_kg * veh.fuel.lhv_j_per_kg
-    corrected_kg = (
-        fuel_kg  # nothing to trade: no battery, or no engine to make up for it
-        if pack is None or veh.engine is None
-        else soc_corrected_fuel_kg(
-            fuel_kg, charge_c, fuel_per_charge_j_per_c, veh.fuel.lhv_j_per_kg
-        )
-    )
+    nec_frac = nec_j / fuel_j if fuel_j > 0 else float("nan")
+    if pack is None or veh.engine is None:
+        corrected_kg = fuel_kg  # nothing to trade: no battery, or no engine to make up for it
+    elif abs(nec_frac) <= SOC_CORRECTION_MAX_NEC_FRAC:
+        lhv = veh.fuel.lhv_j_per_kg
+        corrected_kg = soc_corrected_fuel_kg(fuel_kg, charge_c, fuel_per_charge_j_per_c, lhv)
+    else:
+        corrected_kg = float("nan")  # too far from charge sustaining for a first-order fix
     braking = np.maximum(-steps.power_w, 0.0)
     braking_mode = arrays["mode"] == Mode.braking
     regen = np.where(
@@ -279,7 +289,7 @@ def _result(
         soc_max_frac=float(np.max(soc)),
         soc_in_window=in_window,
         battery_dc_energy_j=float(np.sum(tr.power_w * dt)),
-        nec_frac=nec_j / fuel_j if fuel_j > 0 else float("nan"),
+        nec_frac=nec_frac,
         engine_on_frac=float(np.sum(dt[arrays["engine_on"]]) / dt.sum()),
         engine_starts=n_starts,
         braking_energy_j=braking_j,

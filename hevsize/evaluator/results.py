@@ -93,7 +93,8 @@ class CycleResult:
         (`hevsize.evaluator.assemble.soc_corrected_fuel_kg`): the figure to compare
         charge-sustaining designs by. Equal to `fuel_mass_kg` without a battery or an
         engine; NaN where no single equivalence factor held (rule-based or adaptive
-        strategy, a charge-depleting part, the SOC-window guard).
+        strategy, a charge-depleting part, the SOC-window guard) or |NEC| exceeds
+        `hevsize.evaluator.assemble.SOC_CORRECTION_MAX_NEC_FRAC` (2 %).
     soc_initial_frac, soc_final_frac, delta_soc_frac
         SOC at the start, at the end, and the change [-].
     soc_min_frac, soc_max_frac
