@@ -47,8 +47,9 @@ def test_hand_calculation_p2_p4_udds() -> None:
 )
 def test_matches_regression_of_fuel_on_nec(name: str, cycle: str) -> None:
     """Fuel energy against NEC over fixed equivalence factors within ±0.6 % of the
-    charge-sustaining one spans |NEC| up to ~2-4 % of the fuel energy; its straight-line fit at
-    NEC = 0 is the regression-corrected fuel. Measured agreement on these cases: 0.02-0.09 %,
+    charge-sustaining one spans NEC over a few per cent of the fuel energy (-9 to +5 % for the
+    series hybrid); its straight-line fit at
+    NEC = 0 is the regression-corrected fuel. Measured agreement on these cases: 0.01-0.13 %,
     the correction always the lower (fuel against NEC is convex, the tangent lies below a
     chord fit). Tolerance 0.25 %: a quarter of the ±1 % the uncorrected fuel moves by."""
     v, cyc = vehicle(name), load_cycle(cycle)
@@ -89,7 +90,8 @@ def test_design_sweep_is_smooth() -> None:
 
 def test_independent_of_the_search_tolerance() -> None:
     """A 10x tighter charge-sustaining tolerance moves the search's stopping point; the
-    corrected fuel stays within 0.1 % (measured on this case: see the assertion)."""
+    corrected fuel stays within 0.1 % (measured: the raw fuel moves 1.19 %, the corrected
+    0.007 %)."""
     v, us06 = vehicle("p2_p4"), load_cycle("us06")
     loose = evaluate(v, us06)
     tight = evaluate(v, us06, strategy=EcmsParams(nec_tolerance_frac=0.001))
