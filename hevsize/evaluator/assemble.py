@@ -124,21 +124,46 @@ SOC_CORRECTION_MAX_NEC_FRAC: float = 0.02
 def soc_corrected_fuel_kg(
     fuel_kg: float, charge_drawn_c: float, fuel_per_charge_j_per_c: float, lhv_j_per_kg: float
 ) -> float:
-    """Fuel of a charge-sustaining run corrected to zero net battery energy change [kg].
+    """Fuel of a charge-sustaining run corrected to zero net battery energy change.
 
-    ``m_corr = m_f + s Voc(SOC_ref) ΔQ / LHV`` with ``ΔQ`` the net charge drawn (+ discharge)
-    and ``s Voc(SOC_ref)`` (`fuel_per_charge_j_per_c`) the fuel energy a coulomb is worth at
-    the margin. This is the S-factor correction of SAE J1711 (2023 revision): charge-
-    sustaining results are corrected to zero NEC by a dimensionless S, the ratio of marginal
-    fuel energy to marginal NEC (SAE paper 2026-01-0422 puts practical values near 3). Here
-    S is the vehicle's own: the ECMS equivalence factor ``s`` is the co-state of the
-    Pontryagin minimum principle, the marginal fuel energy per unit of battery (chemical)
-    energy at the optimum (Onori, Serrao & Rizzoni, *Hybrid Electric Vehicles: Energy
-    Management Strategies*, Springer 2016, ch. 5; Serrao, Onori & Rizzoni, J. Dyn. Syst.
-    Meas. Control 133(3) 031012, 2011). The correction is first order: fuel against NEC is
-    convex (a Pareto front), so the tangent slightly undershoots it, by ~0.1 % for |NEC| up
-    to ~2 % of the fuel energy (docs/validation.md); `_result` gives it only within
-    `SOC_CORRECTION_MAX_NEC_FRAC`.
+    Parameters
+    ----------
+    fuel_kg
+        Fuel burned over the run [kg].
+    charge_drawn_c
+        Net charge drawn from the battery, ``ΔQ`` [C] (+ discharge).
+    fuel_per_charge_j_per_c
+        Fuel energy a coulomb is worth at the margin, ``s Voc(SOC_ref)`` [J/C].
+    lhv_j_per_kg
+        Lower heating value of the fuel [J/kg].
+
+    Returns
+    -------
+    float
+        ``m_corr = m_f + s Voc(SOC_ref) ΔQ / LHV`` [kg].
+
+    Notes
+    -----
+    The S-factor correction of SAE J1711 (2023 revision): charge-sustaining results are
+    corrected to zero NEC by a dimensionless S, the ratio of marginal fuel energy to
+    marginal NEC ([2] puts practical values near 3). Here S is the vehicle's own: the ECMS
+    equivalence factor ``s`` is the co-state of Pontryagin's minimum principle, the marginal
+    fuel energy per unit of battery (chemical) energy at the optimum [3], [4]. The
+    correction is first order: fuel against NEC is convex (a Pareto front), so the tangent
+    undershoots it slightly, by ~0.1 % for |NEC| up to ~2 % of the fuel energy
+    (docs/validation.md); `_result` gives it only within `SOC_CORRECTION_MAX_NEC_FRAC`.
+
+    References
+    ----------
+    .. [1] SAE J1711 (2023), *Recommended Practice for Measuring the Exhaust Emissions and
+       Fuel Economy of Hybrid-Electric Vehicles, Including Plug-in Hybrid Vehicles*.
+    .. [2] SAE technical paper 2026-01-0422, *Establishing a Standard S-Factor: Improving
+       Accuracy and Flexibility in SOC Corrections for HEV Testing* (abstract).
+    .. [3] Onori, S., Serrao, L., Rizzoni, G., *Hybrid Electric Vehicles: Energy Management
+       Strategies*, Springer 2016, ch. 5.
+    .. [4] Serrao, L., Onori, S., Rizzoni, G., "A comparative analysis of energy management
+       strategies for hybrid electric vehicles", J. Dyn. Syst. Meas. Control 133(3),
+       031012, 2011.
     """
     return fuel_kg + fuel_per_charge_j_per_c * charge_drawn_c / lhv_j_per_kg
 
