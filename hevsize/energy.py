@@ -197,14 +197,21 @@ def recharge_energy_j(vehicle: Vehicle, result: CycleResult) -> float:
     return result.audit.battery_chemical_j / efficiency
 
 
+def uses_corrected_fuel(result: CycleResult, *, grid: bool) -> bool:
+    """Whether a run's metrics use its fuel corrected to zero net energy change: a
+    charge-sustaining run (`grid` False) whose strategy gives the marginal value of charge
+    (ECMS, `CycleResult.fuel_soc_corrected_kg` not NaN). A run charged from the grid
+    (`grid`: charge-depleting, BEV) keeps its own fuel: its battery energy is bought."""
+    return not grid and not math.isnan(result.fuel_soc_corrected_kg)
+
+
 def reported_fuel_kg(result: CycleResult, *, grid: bool) -> float:
-    """The fuel a cycle's metrics use [kg]: a charge-sustaining run's fuel corrected to zero
-    net energy change (SAE J1711-2023 S-factor correction,
-    `CycleResult.fuel_soc_corrected_kg`) where the strategy gives the marginal value of
-    charge (ECMS), else the fuel as run (inside the ±1 % J1711 band). A run charged from the
-    grid (`grid`: charge-depleting, BEV) keeps its own: its battery energy is bought."""
-    corrected = result.fuel_soc_corrected_kg
-    return result.fuel_mass_kg if grid or math.isnan(corrected) else corrected
+    """The fuel a cycle's metrics use [kg]: corrected to zero net energy change (SAE
+    J1711-2023 S-factor correction) where `uses_corrected_fuel`, else the fuel as run
+    (inside the ±1 % J1711 band)."""
+    if uses_corrected_fuel(result, grid=grid):
+        return result.fuel_soc_corrected_kg
+    return result.fuel_mass_kg
 
 
 def _metrics(vehicle: Vehicle, result: CycleResult, *, grid: bool) -> CycleMetrics:

@@ -309,13 +309,21 @@ def _sustain(
     if abs(nec) <= NEC_TOLERANCE_FRAC:
         return choice, 0.0, nec, True
     direction = 1.0 if nec > 0.0 else -1.0
-    lo, hi, step, runs = 0.0, None, 0.01, 1
-    while hi is None and runs < _MAX_RUNS:
-        trial = min(abs(lo) + step, _MAX_OFFSET_FRAC) * direction
-        k, value = run(trial)
+    runs = 1
+
+    def attempt(offset: float) -> tuple[OperatingPoints, float]:
+        """`run` at `offset`, keeping the run of least |NEC| so far."""
+        nonlocal best, runs
+        k, value = run(offset)
         runs += 1
         if abs(value) < abs(best[2]):
-            best = (k, trial, value)
+            best = (k, offset, value)
+        return k, value
+
+    lo, hi, step = 0.0, None, 0.01
+    while hi is None and runs < _MAX_RUNS:
+        trial = min(abs(lo) + step, _MAX_OFFSET_FRAC) * direction
+        k, value = attempt(trial)
         if abs(value) <= NEC_TOLERANCE_FRAC:
             return k, trial, value, True
         if value * direction < 0.0:
@@ -327,10 +335,7 @@ def _sustain(
     if hi is not None:
         while runs < _MAX_RUNS:
             mid = 0.5 * (lo + hi)
-            k, value = run(mid)
-            runs += 1
-            if abs(value) < abs(best[2]):
-                best = (k, mid, value)
+            k, value = attempt(mid)
             if abs(value) <= NEC_TOLERANCE_FRAC:
                 return k, mid, value, True
             if value * direction > 0.0:

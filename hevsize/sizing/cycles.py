@@ -19,7 +19,7 @@ from functools import cache
 import numpy as np
 
 from hevsize.cycles import Cycle, load_cycle
-from hevsize.energy import reported_fuel_kg
+from hevsize.energy import reported_fuel_kg, uses_corrected_fuel
 from hevsize.evaluator import CycleResult, evaluate
 from hevsize.metrics import fuel_energy_j, utility_factor_frac, weighted_per_distance
 from hevsize.roadload import Glider, wheel_demand, wheel_energy_summary
@@ -192,8 +192,7 @@ def _figures(vehicle: Vehicle, result: CycleResult, *, grid: bool) -> tuple[floa
     energy, the correction having priced it in."""
     fuel_kg = reported_fuel_kg(result, grid=grid)
     fuel_j = float(fuel_energy_j(fuel_kg, vehicle.fuel)) if vehicle.engine else 0.0
-    corrected = not grid and not math.isnan(result.fuel_soc_corrected_kg)
-    battery_j = 0.0 if corrected else result.battery_dc_energy_j
+    battery_j = 0.0 if uses_corrected_fuel(result, grid=grid) else result.battery_dc_energy_j
     energy = (fuel_j + battery_j) / result.distance_m
     return fuel_kg / vehicle.fuel.density_kg_per_m3 / result.distance_m, energy
 
