@@ -154,6 +154,17 @@ def cycle_result_row(result: CycleResult) -> dict[str, Any]:
     }
 
 
+def engine_on_reason_row(result: CycleResult) -> dict[str, Any]:
+    """The engine-on time of one evaluated cycle by `EngineOnReason`, in % of the cycle
+    time (every reason, so the columns are the same for every cycle; they add up to
+    ``engine_on_pct``)."""
+    times = result.engine_on_time_by_reason_s()
+    return {
+        "cycle": result.cycle_name,
+        **{f"engine_on_{r}_pct": 100.0 * t / result.duration_s for r, t in times.items()},
+    }
+
+
 def evaluate_vehicle(
     spec_path: str | Path,
     *,
@@ -176,9 +187,11 @@ def write_cycle_results(results: list[CycleResult], outdir: str | Path, *, force
     import pandas as pd
 
     with atomic_output_dir(outdir, force=force) as staging:
-        pd.DataFrame([cycle_result_row(r) for r in results]).to_csv(
-            staging / "summary.csv", index=False
-        )
+        rows = [
+            {**cycle_result_row(r), **engine_on_reason_row(r), "cycle": r.cycle_name}
+            for r in results
+        ]
+        pd.DataFrame(rows).to_csv(staging / "summary.csv", index=False)
         for result in results:
             result.to_dataframe().to_csv(staging / f"{result.cycle_name}_steps.csv", index=False)
     return Path(outdir)

@@ -369,7 +369,16 @@ def evaluate_command(
             strategy=strategy.evaluator_name,
             scheme=scheme.value,
         )
-        _render_rows([api.cycle_result_row(r) for r in results], fmt, f"Cycles: {spec.name}")
+        rows = [api.cycle_result_row(r) for r in results]
+        why = [api.engine_on_reason_row(r) for r in results]
+        if fmt is OutputFormat.table:
+            _render_rows(rows, fmt, f"Cycles: {spec.name}")
+            ran = [k for k in why[0] if k != "cycle" and any(w[k] > 0.0 for w in why)]
+            if ran:
+                title = f"Why the engine runs: {spec.name} (% of the cycle time)"
+                _render_rows([{k: w[k] for k in ("cycle", *ran)} for w in why], fmt, title)
+        else:
+            _render_rows([{**r, **w} for r, w in zip(rows, why, strict=True)], fmt, "")
         if output is not None:
             written = api.write_cycle_results(results, output, force=force)
             stderr.print(f"wrote {written}", markup=False)

@@ -3,6 +3,7 @@
 import json
 from pathlib import Path
 
+import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
@@ -211,6 +212,23 @@ def test_evaluate_shows_both_fuels_and_a_dash_where_one_does_not_apply() -> None
     assert rule.exit_code == 0, rule.output
     assert "nan" not in rule.stdout  # the rule-based run has no corrected fuel: a dash
     assert "–" in rule.stdout
+
+
+def test_evaluate_says_why_the_engine_runs(tmp_path: Path) -> None:
+    spec = str(SPECS / "vehicle_p2_p4_hybrid_suv.yaml")
+    table = runner.invoke(app, ["evaluate", spec, "-c", "udds", "--strategy", "rule"])
+    assert table.exit_code == 0, table.output
+    assert "Why the engine runs" in table.stdout and "min on time" in table.stdout
+    out = tmp_path / "run"
+    result = runner.invoke(app, ["evaluate", spec, "-c", "us06", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    summary = pd.read_csv(out / "summary.csv")
+    why = [c for c in summary.columns if c.startswith("engine_on_") and c != "engine_on_pct"]
+    assert len(why) == 8  # every reason but "off", for the same columns on every cycle
+    # The reasons partition the engine-on time.
+    assert summary[why].sum(axis=1)[0] == pytest.approx(summary["engine_on_pct"][0], rel=1e-9)
+    steps = pd.read_csv(out / "us06_steps.csv")
+    assert set(steps.loc[~steps["engine_on"], "engine_on_reason_name"]) == {"off"}
 
 
 def test_evaluate_refuses_a_foreign_output_folder(tmp_path: Path) -> None:

@@ -15,12 +15,10 @@ from hevsize.evaluator.battery_path import BatteryTrace, battery_trace
 from hevsize.evaluator.candidates import CandidateSet
 from hevsize.evaluator.limits import Repair, Tracer, enforce_battery_limits
 from hevsize.evaluator.paths import Powertrain, Steps
-from hevsize.evaluator.points import Mode, OperatingPoints, scatter_points
+from hevsize.evaluator.points import DEFICIT_THRESHOLD_W, Mode, OperatingPoints, scatter_points
+from hevsize.evaluator.reasons import final_reasons
 from hevsize.evaluator.results import CycleResult, UnmetDemand, UnmetDemandError
 from hevsize.vehicle import Architecture
-
-#: A deficit below this power [W] is rounding, not an unmet demand.
-DEFICIT_THRESHOLD_W: float = 1.0
 
 
 def chosen_points(
@@ -181,11 +179,14 @@ def _unmet(steps: Steps, deficit_w: np.ndarray) -> UnmetDemand:
     )
 
 
-def step_arrays(steps: Steps, points: OperatingPoints, tr: BatteryTrace) -> dict[str, np.ndarray]:
+def step_arrays(
+    steps: Steps, points: OperatingPoints, tr: BatteryTrace, engine_on_reason: NDArray[np.intp]
+) -> dict[str, np.ndarray]:
     """The `STEP_FIELDS` arrays (read-only)."""
     v = steps.speed_m_per_s
     arrays = {name: np.array(values) for name, values in points.arrays.items()}
     arrays.update(
+        engine_on_reason=engine_on_reason,
         time_s=steps.time_s,
         dt_s=steps.dt_s,
         speed_m_per_s=v,
@@ -221,17 +222,29 @@ def assemble(
     rescale: Repair | None = None,
     traced: tuple[np.ndarray, BatteryTrace] | None = None,
     fuel_per_charge_j_per_c: float = float("nan"),
+    rule_reasons: NDArray[np.intp] | None = None,
+    ev_available: NDArray[np.bool_] | None = None,
 ) -> CycleResult:
     """Battery limits at the actual SOC (`limits.enforce_battery_limits`), battery trace,
     audit and summary of the chosen points (`traced`: a terminal power and its trace the
     strategy computed, see `battery_tracer`; `fuel_per_charge_j_per_c`: the marginal value
-    of charge for `soc_corrected_fuel_kg`, NaN where the strategy has none)."""
+    of charge for `soc_corrected_fuel_kg`, NaN where the strategy has none). The engine-on
+    reasons (`reasons.final_reasons`) come from the rules' labels (`rule_reasons`) or, for
+    ECMS, from where an engine-off point was available (`ev_available`)."""
     veh = pt.vehicle
     tracer = battery_tracer(pt, steps, soc0, start_energy_j, traced)
     points, passes = enforce_battery_limits(pt, steps, points, tracer, rescale)
     diagnostics = {**(diagnostics or {}), "battery_limit_passes": passes}
     _, tr = tracer(points)
-    arrays = step_arrays(steps, points, tr)
+    reasons = final_reasons(
+        points["engine_on"],
+        points["battery_power_w"],
+        has_engine=veh.engine is not None,
+        has_battery=veh.battery is not None,
+        rules=rule_reasons,
+        ev_ok=ev_available,
+    )
+    arrays = step_arrays(steps, points, tr, reasons)
     n_starts = int(np.sum(engine_start_steps(pt, arrays["engine_on"])))
     eta = veh.battery.cell.coulombic_efficiency_frac if veh.battery is not None else 1.0
     audit = energy_audit(arrays, veh.fuel.lhv_j_per_kg, n_starts * start_energy_j, eta)

@@ -17,6 +17,9 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
+#: A deficit below this power [W] is rounding, not an unmet demand.
+DEFICIT_THRESHOLD_W: float = 1.0
+
 
 class Mode(IntEnum):
     """Operating mode of a step (the `mode` array of the results)."""
@@ -27,6 +30,24 @@ class Mode(IntEnum):
     engine_only = 3  #: clutch closed, engine alone on the front axle (P2 at zero torque)
     series = 4  #: engine drives a generator (P2 or generator), e-axles propel
     braking = 5  #: negative wheel demand: regeneration + friction brakes
+
+
+class EngineOnReason(IntEnum):
+    """Why the engine runs in a step (the ``engine_on_reason`` array of the results).
+
+    Where several rules hold at once the rule-based strategy reports the first in this
+    order (``demand`` before ``charging`` before the EV thresholds before the on-time).
+    """
+
+    off = 0  #: the engine is off
+    demand = 1  #: no engine-off point meets the demand (machine envelopes, battery limits)
+    charging = 2  #: the engine charges the battery (rules: charge latch; ECMS: net charging)
+    least_cost = 3  #: ECMS: an engine-off point was possible, the engine point cost less
+    power_threshold = 4  #: rules: wheel power at or above the EV limit (with hysteresis)
+    speed_threshold = 5  #: rules: speed at or above the EV speed limit
+    low_soc = 6  #: rules: SOC at or below the EV minimum
+    min_on_time = 7  #: rules: held on by the minimum engine-on time
+    no_stop_start = 8  #: no battery to stop the engine: it idles at rest and when braking
 
 
 #: Names and units of every per-step quantity (the fields of `OperatingPoints`).

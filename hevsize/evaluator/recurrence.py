@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hevsize.components.battery import AH_TO_C, BatteryPack
+from hevsize.evaluator.points import DEFICIT_THRESHOLD_W, EngineOnReason
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -154,7 +155,7 @@ class RuleInputs:
         """Collect the inputs of one design from its options (see `rule_based`)."""
         speed = steps.speed_m_per_s
         ev = options[0]
-        ev_ok = np.asarray(ev["feasible"]) & (ev["deficit_force_n"] * speed <= 1.0)
+        ev_ok = np.asarray(ev["feasible"]) & (ev["deficit_force_n"] * speed <= DEFICIT_THRESHOLD_W)
         moving = speed > 0.0
         return cls(
             power_w=np.stack([o["battery_power_w"] for o in options], axis=-1)[np.newaxis],
@@ -177,8 +178,11 @@ class RuleInputs:
         )
 
 
-def rule_recurrence(inp: RuleInputs, table: PackTable, soc0: FloatArray) -> IntArray:
-    """The rule-based mode machine over time, for each design; option per step.
+def rule_recurrence(
+    inp: RuleInputs, table: PackTable, soc0: FloatArray
+) -> tuple[IntArray, IntArray]:
+    """The rule-based mode machine over time, for each design: option and engine-on
+    reason (`hevsize.evaluator.reasons.EngineOnReason`) per step, shape (designs, steps).
 
     State per design: engine on/off, time in that state, charge latch, SOC. Hysteresis on
     the EV power threshold and the charge latch; minimum on/off times, overridden only when
@@ -188,13 +192,16 @@ def rule_recurrence(inp: RuleInputs, table: PackTable, soc0: FloatArray) -> IntA
     """
     n_designs, n_steps = inp.ev_ok.shape
     start = np.broadcast_to(np.asarray(soc0, dtype=float), (n_designs,))
-    out = np.empty((n_designs, n_steps), dtype=np.intp)
+    options = np.empty((n_designs, n_steps), dtype=np.intp)
+    reasons = np.empty((n_designs, n_steps), dtype=np.intp)
     for d in range(n_designs):
-        out[d] = _rule_machine(inp, d, _PackCurves.of(table, d), float(start[d]))
-    return out
+        options[d], reasons[d] = _rule_machine(inp, d, _PackCurves.of(table, d), float(start[d]))
+    return options, reasons
 
 
-def _rule_machine(inp: RuleInputs, d: int, pack: _PackCurves, soc: float) -> list[int]:
+def _rule_machine(
+    inp: RuleInputs, d: int, pack: _PackCurves, soc: float
+) -> tuple[list[int], list[int]]:
     """`rule_recurrence` of design `d` from SOC `soc`: the same comparisons and float
     operations as the array form (`PackTable.soc_change`), one step at a time."""
     # The SOC-independent parts of the rules, over time (the EV power limit with the
@@ -210,12 +217,12 @@ def _rule_machine(inp: RuleInputs, d: int, pack: _PackCurves, soc: float) -> lis
     power = inp.power_w[d].tolist()
     breakpoints = inp.rear_share_soc_frac.tolist()
     on, latch, timer = False, False, float("inf")
-    out = []
+    out, reasons = [], []
     for t, (dt, traction) in enumerate(zip(inp.dt_s.tolist(), inp.traction.tolist(), strict=True)):
         latch = soc < inp.soc_charge_on_frac or (latch and soc <= inp.soc_charge_off_frac)
         must = must_start[t]
+        below = below_on[t] if on else below_off[t]
         if traction:
-            below = below_on[t] if on else below_off[t]
             want = not (below and ev_allowed[t] and soc > inp.soc_ev_min_frac and not latch)
         else:
             want = latch and charge_here[t]
@@ -226,8 +233,27 @@ def _rule_machine(inp: RuleInputs, d: int, pack: _PackCurves, soc: float) -> lis
         on = new
         option = (1 if latch else 2 + _count_below(breakpoints, soc)) if on else 0
         out.append(option)
+        reasons.append(_rule_reason(on, must, want, latch, below, ev_allowed[t]))
         soc = soc + pack.soc_change(power[t][option], soc, dt)
-    return out
+    return out, reasons
+
+
+def _rule_reason(on: bool, must: bool, want: bool, latch: bool, below: bool, ev: bool) -> int:
+    """The `EngineOnReason` of one step of `_rule_machine`: the first rule that holds, in
+    the order of the enum. A traction step's `want` without the latch is the negation of
+    ``below and ev and SOC > soc_ev_min``, and ``not ev`` there means the speed (the EV
+    point meets the demand, else `must`); at rest or braking `want` is the latch."""
+    if not on:
+        return EngineOnReason.off
+    if must:
+        return EngineOnReason.demand
+    if not want:
+        return EngineOnReason.min_on_time
+    if latch:
+        return EngineOnReason.charging
+    if not below:
+        return EngineOnReason.power_threshold
+    return EngineOnReason.speed_threshold if not ev else EngineOnReason.low_soc
 
 
 def _count_below(breakpoints: list[float], soc: float) -> int:

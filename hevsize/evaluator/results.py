@@ -15,7 +15,7 @@ import numpy as np
 
 from hevsize.errors import HevsizeError
 from hevsize.evaluator.audit import EnergyAudit
-from hevsize.evaluator.points import FIELDS, Mode
+from hevsize.evaluator.points import FIELDS, EngineOnReason, Mode
 from hevsize.units import KM_TO_M, L_TO_M3
 
 if TYPE_CHECKING:
@@ -34,6 +34,10 @@ STEP_FIELDS: Mapping[str, str] = MappingProxyType(
         "mode": "Mode code (0 standstill, 1 ev, 2 parallel, 3 engine_only, 4 series, 5 braking)",
         "gear": "- (0 neutral)",
         "engine_on": "bool",
+        "engine_on_reason": (
+            "EngineOnReason code (0 off, 1 demand, 2 charging, 3 least_cost, 4 power_threshold,"
+            " 5 speed_threshold, 6 low_soc, 7 min_on_time, 8 no_stop_start)"
+        ),
         **FIELDS,
         "friction_brake_power_w": "W (>= 0, dissipated)",
         "deficit_power_w": "W (>= 0, demand not delivered)",
@@ -188,12 +192,29 @@ class CycleResult:
         """Mode name of each step."""
         return [Mode(int(m)).name for m in self.steps["mode"]]
 
+    @property
+    def engine_on_reasons(self) -> list[str]:
+        """`EngineOnReason` name of each step (``off`` where the engine is off)."""
+        return [EngineOnReason(int(r)).name for r in self.steps["engine_on_reason"]]
+
+    def engine_on_time_by_reason_s(self) -> dict[str, float]:
+        """Engine-on time per `EngineOnReason` [s] (every reason but ``off``, zeros
+        included); the values add up to ``engine_on_frac * duration_s``."""
+        totals = np.bincount(
+            self.steps["engine_on_reason"],
+            weights=self.steps["dt_s"],
+            minlength=len(EngineOnReason),
+        )
+        return {r.name: float(totals[r]) for r in EngineOnReason if r is not EngineOnReason.off}
+
     def to_dataframe(self) -> pd.DataFrame:
-        """The per-step arrays as a pandas DataFrame (one row per step, `STEP_FIELDS`)."""
+        """The per-step arrays as a pandas DataFrame (one row per step, `STEP_FIELDS`),
+        with the names of the modes and engine-on reasons."""
         import pandas as pd
 
         frame = pd.DataFrame({name: np.asarray(self.steps[name]) for name in STEP_FIELDS})
         frame["mode_name"] = self.modes
+        frame["engine_on_reason_name"] = self.engine_on_reasons
         return frame
 
     def summary(self) -> dict[str, float]:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,12 +40,14 @@ from hevsize.evaluator.candidates import (
 )
 from hevsize.evaluator.limits import enforce_battery_limits
 from hevsize.evaluator.paths import Powertrain, Steps, gearbox_input
-from hevsize.evaluator.points import OperatingPoints, scatter_points
+from hevsize.evaluator.points import DEFICIT_THRESHOLD_W, OperatingPoints, scatter_points
 from hevsize.evaluator.recurrence import PackTable, RuleInputs, rule_recurrence
 from hevsize.units import KPH_TO_M_PER_S
 from hevsize.vehicle import Architecture
 
 IntArray = NDArray[np.intp]
+#: What a run of the rules gives (`run_rule_based`): the points and their reasons.
+Chosen = TypeVar("Chosen")
 
 
 @dataclass(frozen=True)
@@ -97,8 +100,9 @@ class RuleBasedParams:
 
 
 def _meets_demand(points: OperatingPoints, speed: np.ndarray) -> NDArray[np.bool_]:
-    """Feasible and delivering the demand (a deficit below 1 W)."""
-    return np.asarray(points["feasible"]) & (points["deficit_force_n"] * speed <= 1.0)
+    """Feasible and delivering the demand (a deficit of at most `DEFICIT_THRESHOLD_W`)."""
+    ok = points["deficit_force_n"] * speed <= DEFICIT_THRESHOLD_W
+    return np.asarray(points["feasible"]) & ok
 
 
 def _best(points: OperatingPoints, speed: np.ndarray, prefer_first: bool) -> IntArray:
@@ -244,8 +248,10 @@ def run_rule_based(
     soc_target: float,
     charge_sustaining: bool = False,
     start_energy_j: float = 0.0,
-) -> tuple[OperatingPoints, dict[str, object]]:
-    """Choose every step's point by the rules (conventional: engine-only, best gear).
+) -> tuple[OperatingPoints, IntArray | None, dict[str, object]]:
+    """Choose every step's point by the rules (conventional: engine-only, best gear),
+    with the rule behind each step's engine state (`EngineOnReason`; None without a
+    battery or an engine, where there is no choice).
 
     Charge sustaining: the rules' SOC thresholds are shifted together by an offset found
     by a 1-D root search so that the NEC is within `NEC_TOLERANCE_FRAC` of the fuel energy
@@ -269,28 +275,29 @@ def run_rule_based(
             if pt.vehicle.engine is None
             else np.full(steps.n_steps, 2, np.intp)
         )
-        return stacked.take(choice), diagnostics
+        return stacked.take(choice), None, diagnostics
     table = PackTable.from_packs([pack])
 
     tracer = battery_tracer(pt, steps, soc0, start_energy_j)
 
-    def run(offset: float) -> tuple[OperatingPoints, float]:
+    def run(offset: float) -> tuple[tuple[OperatingPoints, IntArray], float]:
         """Rules with thresholds shifted by `offset`, within the battery limits (as
-        `assemble` will report them), and their NEC over the fuel energy."""
+        `assemble` will report them), with their engine-on reasons, and their NEC over
+        the fuel energy."""
         inputs = RuleInputs.build(pt, steps, options, params, soc_target + offset)
-        choice = rule_recurrence(inputs, table, np.array([soc0]))[0]
-        points, _ = enforce_battery_limits(pt, steps, stacked.take(choice), tracer, None)
+        choice, reasons = rule_recurrence(inputs, table, np.array([soc0]))
+        points, _ = enforce_battery_limits(pt, steps, stacked.take(choice[0]), tracer, None)
         _, tr = tracer(points)
         fuel_j = float(np.sum(points["fuel_rate_g_per_s"] * steps.dt_s)) * 1e-3
         fuel_j *= pt.vehicle.fuel.lhv_j_per_kg
         nec_j = delta_charge_c(pt, tr) * pack.nominal_voltage_v
-        return points, float(nec_j / fuel_j) if fuel_j > 0.0 else 0.0
+        return (points, reasons[0]), float(nec_j / fuel_j) if fuel_j > 0.0 else 0.0
 
-    points, nec = run(0.0)
+    chosen, nec = run(0.0)
     if charge_sustaining:
-        points, offset, nec, converged = _sustain(run, points, nec)
+        chosen, offset, nec, converged = _sustain(run, chosen, nec)
         diagnostics.update(soc_offset_frac=offset, nec_frac=nec, converged=converged)
-    return points, diagnostics
+    return chosen[0], chosen[1], diagnostics
 
 
 #: NEC tolerance of the rule-based charge-sustaining correction (SAE J1711: 1 %).
@@ -301,8 +308,8 @@ _MAX_RUNS = 24
 
 
 def _sustain(
-    run: Callable[[float], tuple[OperatingPoints, float]], choice: OperatingPoints, nec: float
-) -> tuple[OperatingPoints, float, float, bool]:
+    run: Callable[[float], tuple[Chosen, float]], choice: Chosen, nec: float
+) -> tuple[Chosen, float, float, bool]:
     """Root search on the threshold offset: NEC falls as the thresholds rise (more
     charging). Bracket by doubling steps, then bisection; the best run is kept."""
     best = (choice, 0.0, nec)
@@ -311,7 +318,7 @@ def _sustain(
     direction = 1.0 if nec > 0.0 else -1.0
     runs = 1
 
-    def attempt(offset: float) -> tuple[OperatingPoints, float]:
+    def attempt(offset: float) -> tuple[Chosen, float]:
         """`run` at `offset`, keeping the run of least |NEC| so far."""
         nonlocal best, runs
         k, value = run(offset)

@@ -107,9 +107,10 @@ def evaluate(
         )
         points, s, diagnostics = out.points, out.equivalence_factor, out.diagnostics
         rescale, traced, marginal = out.rescale, out.traced, out.fuel_per_charge_j_per_c
+        rules, ev_ok = None, out.ev_available
     else:
-        rescale, traced, marginal = None, None, float("nan")
-        points, diagnostics = run_rule_based(
+        rescale, traced, marginal, ev_ok = None, None, float("nan"), None
+        points, rules, diagnostics = run_rule_based(
             pt,
             steps,
             params,
@@ -132,4 +133,6 @@ def evaluate(
         rescale=rescale,
         traced=traced,
         fuel_per_charge_j_per_c=marginal,
+        rule_reasons=rules,
+        ev_available=ev_ok,
     )

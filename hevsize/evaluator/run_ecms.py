@@ -27,6 +27,7 @@ from hevsize.evaluator.ecms import (
 from hevsize.evaluator.limits import Repair, candidate_rescale
 from hevsize.evaluator.paths import Powertrain, Steps
 from hevsize.evaluator.points import OperatingPoints
+from hevsize.evaluator.reasons import ev_available
 from hevsize.evaluator.recurrence import adaptive_ecms_loop
 from hevsize.vehicle import Architecture
 
@@ -48,6 +49,9 @@ class EcmsOutcome:
     #: ``s Voc(SOC_ref)`` [J/C], when one equivalence factor held over a charge-sustaining
     #: run (`hevsize.evaluator.assemble.soc_corrected_fuel_kg`); NaN otherwise.
     fuel_per_charge_j_per_c: float = float("nan")
+    #: Per step: some engine-off candidate met the demand (`reasons.ev_available`); None
+    #: without a battery or an engine.
+    ev_available: np.ndarray | None = None
 
 
 def run_ecms(
@@ -70,6 +74,24 @@ def run_ecms(
         s = np.full(n, 1.0)
         k = choose(sets, s)
         return EcmsOutcome(chosen_points(sets, k, n), float("nan"), {}, candidate_rescale(sets, k))
+    outcome = _hybrid(pt, steps, params, sets, soc0, soc_target, charge_depleting, start_energy_j)
+    return replace(outcome, ev_available=ev_available(sets, n))
+
+
+def _hybrid(
+    pt: Powertrain,
+    steps: Steps,
+    params: EcmsParams,
+    sets: list[CandidateSet],
+    soc0: float,
+    soc_target: float,
+    charge_depleting: bool,
+    start_energy_j: float,
+) -> EcmsOutcome:
+    """`run_ecms` of a vehicle with an engine and a battery: adaptive, fixed ``s``,
+    charge depleting, or the charge-sustaining search."""
+    assert pt.vehicle.battery is not None
+    n = steps.n_steps
     if params.adaptive_gain_p or params.adaptive_gain_i_per_s:
         s0 = 2.5 if params.equivalence_factor is None else params.equivalence_factor
         choices = adaptive_ecms_loop(

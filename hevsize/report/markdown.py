@@ -252,6 +252,7 @@ def _cycles(tables: ReportTables) -> str:
         "regen recovered [%]",
         "unmet demand [Wh]",
     ]
+    why = [c for c in frame.columns if c.startswith("engine on, ") and frame[c].any()]
     return (
         "Backward (quasi-static) evaluation of each cycle; `cycles.csv` has every "
         "column. The fuel of a charge-sustaining ECMS run is corrected to zero net energy "
@@ -261,6 +262,22 @@ def _cycles(tables: ReportTables) -> str:
         + markdown_table(frame, main)
         + "\n"
         + markdown_table(frame, soc)
+        + _why_engine_runs(frame, why)
+    )
+
+
+def _why_engine_runs(frame: pd.DataFrame, columns: list[str]) -> str:
+    """The engine-on time split by reason (`EngineOnReason`), where the engine ran."""
+    if not columns:
+        return ""
+    return (
+        "\nWhy the engine runs, in % of the cycle time (the shares add up to *engine on*): "
+        "*demand*, no engine-off point meets the wheel demand within the machines' and "
+        "battery's limits; *charging*, the engine charges the battery; *least cost*, ECMS "
+        "found the engine point cheaper than an available engine-off point; the "
+        "*threshold*, *low SOC* and *min on time* reasons are the rule-based strategy's "
+        "rules; *no stop start*, a vehicle without a battery idles its engine.\n\n"
+        + markdown_table(frame, ["cycle", *columns])
     )
 
 

@@ -520,6 +520,10 @@ def _cycle_row(name: str, result: CycleResult, metrics: CycleMetrics | None) -> 
         "NEC [%]": _pct(result.nec_frac),
         "engine on [%]": _pct(result.engine_on_frac),
         "engine starts [-]": result.engine_starts,
+        **{
+            f"engine on, {reason.replace('_', ' ')} [%]": _pct(t / result.duration_s)
+            for reason, t in result.engine_on_time_by_reason_s().items()
+        },
         "regen recovered [%]": _pct(result.regen_recovered_frac),
         "unmet demand [Wh]": result.unmet.energy_j / units.WH_TO_J,
         "audit residual [%]": _pct(result.audit.relative_residual),
