@@ -358,6 +358,22 @@ def evaluate_command(
     fmt: Annotated[OutputFormat, typer.Option("--format", help="Output format.")] = (
         OutputFormat.table
     ),
+    min_engine_on: Annotated[
+        float | None,
+        typer.Option(
+            "--min-engine-on",
+            min=0.0,
+            help="Minimum engine on-time [s] (default: ECMS 0, rule-based 5).",
+        ),
+    ] = None,
+    min_engine_off: Annotated[
+        float | None,
+        typer.Option(
+            "--min-engine-off",
+            min=0.0,
+            help="Minimum engine off-time [s] (default: ECMS 0, rule-based 3).",
+        ),
+    ] = None,
 ) -> None:
     """Evaluate a fully specified vehicle over drive cycles (fuel, SOC, energy audit)."""
     from hevsize import api
@@ -368,6 +384,8 @@ def evaluate_command(
             cycle_names=cycle or ["udds", "hwfet"],
             strategy=strategy.evaluator_name,
             scheme=scheme.value,
+            min_engine_on_s=min_engine_on,
+            min_engine_off_s=min_engine_off,
         )
         rows = [api.cycle_result_row(r) for r in results]
         why = [api.engine_on_reason_row(r) for r in results]

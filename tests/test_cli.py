@@ -224,11 +224,26 @@ def test_evaluate_says_why_the_engine_runs(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     summary = pd.read_csv(out / "summary.csv")
     why = [c for c in summary.columns if c.startswith("engine_on_") and c != "engine_on_pct"]
-    assert len(why) == 8  # every reason but "off", for the same columns on every cycle
+    assert len(why) == 9  # every reason but "off", for the same columns on every cycle
     # The reasons partition the engine-on time.
     assert summary[why].sum(axis=1)[0] == pytest.approx(summary["engine_on_pct"][0], rel=1e-9)
     steps = pd.read_csv(out / "us06_steps.csv")
     assert set(steps.loc[~steps["engine_on"], "engine_on_reason_name"]) == {"off"}
+
+
+def test_evaluate_holds_the_engine_on_request() -> None:
+    spec = str(SPECS / "vehicle_p2_p4_hybrid_suv.yaml")
+    free = runner.invoke(app, ["evaluate", spec, "-c", "us06", "--format", "json"])
+    held = runner.invoke(
+        app,
+        ["evaluate", spec, "-c", "us06", "--format", "json", "--min-engine-on", "5"],
+    )
+    assert held.exit_code == 0, held.output
+    free_row, held_row = json.loads(free.stdout)[0], json.loads(held.stdout)[0]
+    assert held_row["engine_starts"] < free_row["engine_starts"]
+    assert held_row["engine_on_min_on_time_pct"] > 0.0 == free_row["engine_on_min_on_time_pct"]
+    bad = runner.invoke(app, ["evaluate", spec, "--min-engine-off", "-1"])
+    assert bad.exit_code == 2
 
 
 def test_evaluate_refuses_a_foreign_output_folder(tmp_path: Path) -> None:

@@ -17,7 +17,14 @@ from hevsize.evaluator import CycleResult, EcmsParams, RuleBasedParams, evaluate
 from hevsize.evaluator.points import EngineOnReason as Why
 from hevsize.units import KPH_TO_M_PER_S
 
-ECMS_LABELS = {Why.off, Why.demand, Why.charging, Why.least_cost}
+ECMS_LABELS = {
+    Why.off,
+    Why.demand,
+    Why.charging,
+    Why.least_cost,
+    Why.min_on_time,
+    Why.min_off_time,
+}
 RULE_LABELS = {
     Why.off,
     Why.demand,

@@ -224,13 +224,15 @@ def assemble(
     fuel_per_charge_j_per_c: float = float("nan"),
     rule_reasons: NDArray[np.intp] | None = None,
     ev_available: NDArray[np.bool_] | None = None,
+    held: NDArray[np.intp] | None = None,
 ) -> CycleResult:
     """Battery limits at the actual SOC (`limits.enforce_battery_limits`), battery trace,
     audit and summary of the chosen points (`traced`: a terminal power and its trace the
     strategy computed, see `battery_tracer`; `fuel_per_charge_j_per_c`: the marginal value
     of charge for `soc_corrected_fuel_kg`, NaN where the strategy has none). The engine-on
     reasons (`reasons.final_reasons`) come from the rules' labels (`rule_reasons`) or, for
-    ECMS, from where an engine-off point was available (`ev_available`)."""
+    ECMS, from where an engine-off point was available (`ev_available`) and where the
+    minimum on/off-times held the engine on (`held`)."""
     veh = pt.vehicle
     tracer = battery_tracer(pt, steps, soc0, start_energy_j, traced)
     points, passes = enforce_battery_limits(pt, steps, points, tracer, rescale)
@@ -243,6 +245,7 @@ def assemble(
         has_battery=veh.battery is not None,
         rules=rule_reasons,
         ev_ok=ev_available,
+        held=held,
     )
     arrays = step_arrays(steps, points, tr, reasons)
     n_starts = int(np.sum(engine_start_steps(pt, arrays["engine_on"])))

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hevsize.evaluator.paths import Powertrain, Steps
-from hevsize.evaluator.points import OperatingPoints, scatter_points
+from hevsize.evaluator.points import OperatingPoints, concat_points, scatter_points
 
 IntArray = NDArray[np.intp]
 #: Per-candidate quantities kept for the strategies; everything else is re-evaluated.
@@ -150,9 +150,10 @@ class BlockCandidates:
         return cls(pt, s, tuple(blocks), cost)
 
     @classmethod
-    def single(cls, pt: Powertrain, s: Steps, points: OperatingPoints) -> BlockCandidates:
-        """A group with one precomputed candidate per step (flat `points`)."""
-        full = points.column()
+    def single(cls, pt: Powertrain, s: Steps, *points: OperatingPoints) -> BlockCandidates:
+        """A group with precomputed candidates (flat `points`, one candidate per step each,
+        in order)."""
+        full = concat_points([p.column() for p in points]) if points[1:] else points[0].column()
         return cls(pt, s, (), {n: np.asarray(full[n]) for n in COST_FIELDS}, full)
 
     def with_feasible(self, feasible: np.ndarray) -> BlockCandidates:

@@ -408,8 +408,21 @@ def braking_block(
 ) -> OperatingPoints:
     """Braking steps (flat `s`, ``force_n <= 0``) under a battery charge-power limit
     (`charge_limit_w` < 0, as `BatteryPack.max_charge_power_w`)."""
+    return braking_blocks(pt, s, charge_limit_w, engine_idle)[0]
+
+
+def braking_blocks(
+    pt: Powertrain, s: Steps, charge_limit_w: ArrayLike, *engine_idle: ArrayLike
+) -> list[OperatingPoints]:
+    """`braking_block` for each engine state of `engine_idle` (off, idling decoupled):
+    the regeneration does not depend on it, so it is evaluated once."""
+    fields = _braking_fields(pt, s, charge_limit_w)
+    return [_finish(pt, s, {**idle_engine_fields(pt, s, idle), **fields}) for idle in engine_idle]
+
+
+def _braking_fields(pt: Powertrain, s: Steps, charge_limit_w: ArrayLike) -> dict[str, Any]:
+    """The regeneration, friction-brake and mode fields of `braking_block`."""
     front, rear, gear, regen = _regen_targets(pt, s)
-    base = idle_engine_fields(pt, s, engine_idle)
     limit = np.broadcast_to(np.asarray(charge_limit_w, dtype=float), front.shape)
     scale = np.ones_like(front)
     over = _battery_power(pt, regen) < limit
@@ -429,7 +442,7 @@ def braking_block(
             part = _regen_fields(pt, s_o, f_o[missing], r_o[missing], g_o[missing])
             scaled = _with_rows(scaled, missing, part, rows.shape) if found else part
         regen = scaled if rows.size == front.size else _with_rows(regen, rows, scaled, front.shape)
-    fields = {**base, **regen}
+    fields = dict(regen)
     fields["friction_brake_force_n"] = s.force_n - scale * (front + rear)
     fields["mode"] = Mode.braking
-    return _finish(pt, s, fields)
+    return fields

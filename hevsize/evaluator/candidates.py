@@ -34,7 +34,7 @@ from hevsize.evaluator.blocks import (
     series_block,
     standstill_block,
 )
-from hevsize.evaluator.braking import braking_block
+from hevsize.evaluator.braking import braking_blocks
 from hevsize.evaluator.paths import FloatArray, Powertrain, Steps
 from hevsize.evaluator.points import OperatingPoints
 from hevsize.vehicle import Architecture
@@ -185,13 +185,17 @@ def _standstill(pt: Powertrain, s: Steps, idle: np.ndarray) -> OperatingPoints:
     return standstill_block(pt, s, idle)
 
 
-def standstill_blocks(pt: Powertrain) -> list[AxisBlock]:
-    """Standstill candidates: engine off (idling for a conventional), series charging."""
+def standstill_blocks(pt: Powertrain, idle: bool = False) -> list[AxisBlock]:
+    """Standstill candidates: engine off (idling for a conventional), series charging, and
+    with `idle` a hybrid's engine idling (for `hevsize.evaluator.dwell`; last, so that
+    the other candidates keep their indices)."""
     conventional = pt.arch is Architecture.conventional
     blocks = [AxisBlock(_standstill, (np.array([conventional]),))]
     if pt.generator is not None and pt.arch is not Architecture.conventional:
         points = np.arange(pt.series_operating_points[0].size)
         blocks.append(AxisBlock(_series_front(0.0), (points,)))
+    if idle and not conventional and pt.vehicle.engine is not None:
+        blocks.append(AxisBlock(_standstill, (np.array([True]),)))
     return blocks
 
 
@@ -243,8 +247,11 @@ def candidate_sets(
     soc_ref: float,
     *,
     engine_idle_braking: bool | None = None,
+    idle_candidates: bool = False,
 ) -> list[CandidateSet]:
-    """The three candidate groups of a cycle (empty groups left out)."""
+    """The three candidate groups of a cycle (empty groups left out). With
+    `idle_candidates`, a hybrid's standstill and braking steps also get a candidate with
+    the engine idling decoupled, for the minimum on-times of `hevsize.evaluator.dwell`."""
     traction, standstill, braking = step_groups(steps)
     sets = []
     if traction.size:
@@ -253,17 +260,18 @@ def candidate_sets(
         sets.append(make_set(pt, traction, s, points, soc_ref))
     if standstill.size:
         s = steps.subset(standstill, column=False)
-        points = BlockCandidates.build(pt, s, standstill_blocks(pt))
+        points = BlockCandidates.build(pt, s, standstill_blocks(pt, idle_candidates))
         sets.append(make_set(pt, standstill, s, points, soc_ref))
     if braking.size:
-        idle = (
-            pt.arch is Architecture.conventional
-            if engine_idle_braking is None
-            else (engine_idle_braking)
-        )
+        conventional = pt.arch is Architecture.conventional
+        idle = conventional if engine_idle_braking is None else engine_idle_braking
         limit = _charge_limit(pt.vehicle.battery, soc_ref)
         s = steps.subset(braking, column=False)
-        points = BlockCandidates.single(pt, s, braking_block(pt, s, limit, idle))
+        both = idle_candidates and not idle and pt.vehicle.engine is not None
+        brakes = (
+            braking_blocks(pt, s, limit, idle, True) if both else braking_blocks(pt, s, limit, idle)
+        )
+        points = BlockCandidates.single(pt, s, *brakes)
         sets.append(make_set(pt, braking, s, points, soc_ref))
     return sets
 

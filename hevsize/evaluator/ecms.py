@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hevsize.evaluator.candidates import CandidateGrid, CandidateSet
+from hevsize.evaluator.dwell import EngineHold
 
 IntArray = NDArray[np.intp]
 FloatArray = NDArray[np.float64]
@@ -56,6 +57,12 @@ class EcmsParams:
         When the constant-``s`` solution leaves the pack's SOC window, the run is redone
         as adaptive ECMS from the found ``s`` with this proportional gain [-]
         (0 = no guard; the result then reports ``soc_in_window = False``).
+    min_engine_on_s, min_engine_off_s
+        Minimum engine on- and off-times [s] (`hevsize.evaluator.dwell`). The default,
+        0 and 0, is the instantaneous ECMS of the literature, free to start the engine at
+        any step: the near-optimal benchmark, and the run the zero-NEC fuel correction is
+        validated on. The rule-based strategy's 5 s and 3 s give drivability-constrained
+        figures (measured: 0.2-4.4 % more fuel, 30-80 % fewer starts; docs/evaluator.md).
     grid
         The sampled continuous choices (`CandidateGrid`).
     """
@@ -68,6 +75,8 @@ class EcmsParams:
     adaptive_gain_p: float = 0.0
     adaptive_gain_i_per_s: float = 0.0
     window_guard_gain_p: float = 40.0
+    min_engine_on_s: float = 0.0
+    min_engine_off_s: float = 0.0
     grid: CandidateGrid = field(default_factory=CandidateGrid)
 
     def __post_init__(self) -> None:
@@ -76,6 +85,13 @@ class EcmsParams:
             raise ValueError("equivalence_bracket must satisfy 0 <= low < high")
         if not 0.0 < self.nec_tolerance_frac < 1.0:
             raise ValueError("nec_tolerance_frac must lie in (0, 1)")
+        if not (self.min_engine_on_s >= 0.0 and self.min_engine_off_s >= 0.0):
+            raise ValueError("min_engine_on_s and min_engine_off_s must be >= 0")
+
+    @property
+    def holds_engine(self) -> bool:
+        """Whether a minimum engine on- or off-time applies (`hevsize.evaluator.dwell`)."""
+        return self.min_engine_on_s > 0.0 or self.min_engine_off_s > 0.0
 
 
 def choose(sets: list[CandidateSet], s_per_step: FloatArray) -> list[IntArray]:
@@ -161,8 +177,16 @@ class ChoiceCache:
     evaluated ``s`` below and above differ; a bisection touches fewer steps each time.
     """
 
-    def __init__(self, sets: list[CandidateSet], window: FloatArray, base_s: FloatArray) -> None:
+    def __init__(
+        self,
+        sets: list[CandidateSet],
+        window: FloatArray,
+        base_s: FloatArray,
+        hold: EngineHold | None = None,
+    ) -> None:
         self.sets = sets
+        self.window, self.base_s, self.hold = window, base_s, hold
+        self.held: dict[float, tuple[list[IntArray], IntArray | None]] = {}
         self.inside = [np.flatnonzero(window[c.index] > 0) for c in sets]
         self.base = []
         for c in sets:
@@ -181,7 +205,22 @@ class ChoiceCache:
         self.rows_evaluated = 0
 
     def get(self, s: float) -> list[IntArray]:
-        """The choices of every set at ``s``."""
+        """The choices of every set at ``s``, the engine held by `hold` (when given)."""
+        return self.with_reasons(s)[0]
+
+    def with_reasons(self, s: float) -> tuple[list[IntArray], IntArray | None]:
+        """`get` and, with a `hold`, its `EngineOnReason` per step (`EngineHold.apply`)."""
+        if s not in self.held:
+            raw = self.unheld(s)
+            if self.hold is None:
+                self.held[s] = (raw, None)
+            else:
+                self.held[s] = self.hold.apply(raw, np.where(self.window > 0, s, self.base_s))
+        return self.held[s]
+
+    def unheld(self, s: float) -> list[IntArray]:
+        """The plain argmin choices at ``s`` (memoised; the lower envelope's monotony in
+        ``s`` holds for these)."""
         if s in self.memo:
             return self.memo[s]
         below = max((x for x in self.memo if x < s), default=None)
@@ -211,6 +250,8 @@ class RootResult:
     iterations: int
     converged: bool
     choices: list[IntArray]
+    #: Per step, the `EngineOnReason` of an engine held on by the cache's `EngineHold`.
+    held: IntArray | None = None
 
 
 def _split_bracket(
@@ -221,10 +262,11 @@ def _split_bracket(
     per_step: Callable[[float], FloatArray],
     window: FloatArray,
     target_c: float,
-) -> tuple[FloatArray, list[IntArray]]:
+) -> tuple[FloatArray, list[IntArray], IntArray | None]:
     """``s`` per step switching once from `lo` to `hi` where the net charge is closest
     to the target: resolves the jump of the piecewise-constant ΔQ(s) when many steps are
-    indifferent at the same ``s`` (repeated cycle segments). Also the choices."""
+    indifferent at the same ``s`` (repeated cycle segments). Also the choices (the plain
+    ones joined at the switch, then held as the cache holds them) and their hold reasons."""
     n = window.size
     c_lo, c_hi = cache.get(lo), cache.get(hi)
     q_lo = step_charge_c(sets, c_lo, n, window)
@@ -233,8 +275,13 @@ def _split_bracket(
     suffix = np.concatenate((np.cumsum(q_hi[::-1])[::-1], [0.0]))
     k = int(np.argmin(np.abs(prefix + suffix - target_c)))
     early = np.arange(n) < k
-    choices = [np.where(early[c.index], a, b) for c, a, b in zip(sets, c_lo, c_hi, strict=True)]
-    return np.where(early, per_step(lo), per_step(hi)), choices
+    s_steps = np.where(early, per_step(lo), per_step(hi))
+    lo_raw, hi_raw = cache.unheld(lo), cache.unheld(hi)
+    choices = [np.where(early[c.index], a, b) for c, a, b in zip(sets, lo_raw, hi_raw, strict=True)]
+    if cache.hold is None:
+        return s_steps, choices, None
+    held, why = cache.hold.apply(choices, s_steps)
+    return s_steps, held, why
 
 
 def solve_charge_sustaining(
@@ -267,17 +314,21 @@ def solve_charge_sustaining(
         q = net_charge_c(sets, choices, window) - target_c
         return q, abs(q) * nominal_voltage_v <= tol * fuel_energy_j(sets, choices)
 
+    def found(s: float, iterations: int, ok: bool) -> RootResult:
+        choices, why = cache.with_reasons(s)
+        return RootResult(per_step(s), s, iterations, ok, choices, why)
+
     for s_end in (lo, hi):
         q, ok = excess(s_end)
         if ok or (s_end == lo and q < 0.0) or (s_end == hi and q > 0.0):
-            return RootResult(per_step(s_end), s_end, 1, ok, cache.get(s_end))
+            return found(s_end, 1, ok)
     for iteration in range(1, params.max_iterations + 1):
         mid = 0.5 * (lo + hi)
         q, ok = excess(mid)
         if ok:
-            return RootResult(per_step(mid), mid, iteration, True, cache.get(mid))
+            return found(mid, iteration, True)
         lo, hi = (mid, hi) if q > 0.0 else (lo, mid)
         if hi - lo <= 1e-6 * max(hi, 1.0):
             break
-    s_steps, choices = _split_bracket(sets, cache, lo, hi, per_step, window, target_c)
-    return RootResult(s_steps, 0.5 * (lo + hi), iteration, False, choices)
+    s_steps, choices, why = _split_bracket(sets, cache, lo, hi, per_step, window, target_c)
+    return RootResult(s_steps, 0.5 * (lo + hi), iteration, False, choices, why)

@@ -46,8 +46,9 @@ class EngineOnReason(IntEnum):
     power_threshold = 4  #: rules: wheel power at or above the EV limit (with hysteresis)
     speed_threshold = 5  #: rules: speed at or above the EV speed limit
     low_soc = 6  #: rules: SOC at or below the EV minimum
-    min_on_time = 7  #: rules: held on by the minimum engine-on time
+    min_on_time = 7  #: held on by the minimum engine-on time (both strategies)
     no_stop_start = 8  #: no battery to stop the engine: it idles at rest and when braking
+    min_off_time = 9  #: ECMS: kept running through a stop shorter than the minimum off-time
 
 
 #: Names and units of every per-step quantity (the fields of `OperatingPoints`).

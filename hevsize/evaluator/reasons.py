@@ -10,7 +10,8 @@ therefore labels each step with one `EngineOnReason`:
 - ECMS has one rule, the least equivalent fuel power, so its label says what the choice
   rested on: no engine-off candidate met the demand (``demand``), the engine point charges
   the battery (``charging``), or an engine-off point was possible but dearer
-  (``least_cost``) — `ecms_reasons`, from `ev_available`;
+  (``least_cost``) — `ecms_reasons`, from `ev_available` — or its minimum on/off-times
+  held the engine on (``min_on_time``, ``min_off_time``; `hevsize.evaluator.dwell`);
 - a vehicle without a battery never stops its engine (``no_stop_start``); one without an
   engine is always ``off``.
 
@@ -64,9 +65,11 @@ def final_reasons(
     has_battery: bool,
     rules: ArrayLike | None = None,
     ev_ok: ArrayLike | None = None,
+    held: ArrayLike | None = None,
 ) -> IntArray:
-    """The reasons of the final points: the strategy's (`rules`, or ECMS's from `ev_ok`)
-    where the engine runs, ``off`` where it does not."""
+    """The reasons of the final points: the strategy's (`rules`, or ECMS's from `ev_ok`
+    and, where its minimum on/off-times held the engine on, `held`) where the engine
+    runs, ``off`` where it does not."""
     on = np.asarray(engine_on, dtype=bool)
     if not has_engine:
         return np.zeros(on.shape, dtype=np.intp)
@@ -76,4 +79,8 @@ def final_reasons(
         return np.where(on, np.asarray(rules, dtype=np.intp), EngineOnReason.off)
     if ev_ok is None:
         raise ValueError("a hybrid's reasons need the rules' labels or the EV availability")
-    return ecms_reasons(on, battery_power_w, ev_ok)
+    reason = ecms_reasons(on, battery_power_w, ev_ok)
+    if held is None:
+        return reason
+    held = np.asarray(held, dtype=np.intp)
+    return np.where(on & (held != EngineOnReason.off), held, reason)

@@ -36,7 +36,7 @@ STEP_FIELDS: Mapping[str, str] = MappingProxyType(
         "engine_on": "bool",
         "engine_on_reason": (
             "EngineOnReason code (0 off, 1 demand, 2 charging, 3 least_cost, 4 power_threshold,"
-            " 5 speed_threshold, 6 low_soc, 7 min_on_time, 8 no_stop_start)"
+            " 5 speed_threshold, 6 low_soc, 7 min_on_time, 8 no_stop_start, 9 min_off_time)"
         ),
         **FIELDS,
         "friction_brake_power_w": "W (>= 0, dissipated)",

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from hevsize.evaluator.assemble import battery_tracer, delta_charge_c
 from hevsize.evaluator.blocks import engine_block, ev_block, series_block, standstill_block
-from hevsize.evaluator.braking import braking_block
+from hevsize.evaluator.braking import braking_blocks
 from hevsize.evaluator.candidates import (
     DEFICIT_PENALTY,
     INFEASIBLE_COST_W,
@@ -206,8 +206,7 @@ def _options(pt: Powertrain, steps: Steps, params: RuleBasedParams) -> list[Oper
         if pt.vehicle.battery is None
         else float(pt.vehicle.battery.max_charge_power_w(pt.vehicle.battery.mid_window_soc_frac))
     )
-    brake_off = braking_block(pt, flat_b, limit, False)
-    brake_on = braking_block(pt, flat_b, limit, pt.vehicle.engine is not None)
+    brake_off, brake_on = braking_blocks(pt, flat_b, limit, False, pt.vehicle.engine is not None)
     stand_off = standstill_block(pt, flat_s, False)
     stand_on = (
         series_block(pt, flat_s, 0.0, params.series_point)

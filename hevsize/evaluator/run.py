@@ -107,9 +107,9 @@ def evaluate(
         )
         points, s, diagnostics = out.points, out.equivalence_factor, out.diagnostics
         rescale, traced, marginal = out.rescale, out.traced, out.fuel_per_charge_j_per_c
-        rules, ev_ok = None, out.ev_available
+        rules, ev_ok, held = None, out.ev_available, out.held
     else:
-        rescale, traced, marginal, ev_ok = None, None, float("nan"), None
+        rescale, traced, marginal, ev_ok, held = None, None, float("nan"), None, None
         points, rules, diagnostics = run_rule_based(
             pt,
             steps,
@@ -135,4 +135,5 @@ def evaluate(
         fuel_per_charge_j_per_c=marginal,
         rule_reasons=rules,
         ev_available=ev_ok,
+        held=held,
     )

@@ -17,6 +17,7 @@ from hevsize.evaluator.assemble import (
 )
 from hevsize.evaluator.battery_path import BatteryTrace
 from hevsize.evaluator.candidates import CandidateSet, candidate_sets
+from hevsize.evaluator.dwell import EngineHold
 from hevsize.evaluator.ecms import (
     ChoiceCache,
     EcmsParams,
@@ -31,6 +32,7 @@ from hevsize.evaluator.reasons import ev_available
 from hevsize.evaluator.recurrence import adaptive_ecms_loop
 from hevsize.vehicle import Architecture
 
+IntArray = NDArray[np.intp]
 #: Correction passes of the charge-sustaining search on the actual SOC trajectory.
 _CORRECTIONS = 2
 
@@ -52,6 +54,9 @@ class EcmsOutcome:
     #: Per step: some engine-off candidate met the demand (`reasons.ev_available`); None
     #: without a battery or an engine.
     ev_available: np.ndarray | None = None
+    #: Per step, the `EngineOnReason` of an engine held on by the minimum on/off-times
+    #: (`hevsize.evaluator.dwell`; 0 elsewhere); None when no hold applies.
+    held: np.ndarray | None = None
 
 
 def run_ecms(
@@ -67,15 +72,30 @@ def run_ecms(
 ) -> EcmsOutcome:
     """Choose every step's operating point by ECMS (see `hevsize.evaluator.ecms`)."""
     if sets is None:
-        sets = candidate_sets(pt, steps, params.grid, soc_target)
+        idle = params.holds_engine
+        sets = candidate_sets(pt, steps, params.grid, soc_target, idle_candidates=idle)
     n = steps.n_steps
     if pt.vehicle.battery is None or pt.arch is Architecture.bev:
         # Nothing to trade: least fuel (conventional) or least battery energy (BEV).
         s = np.full(n, 1.0)
         k = choose(sets, s)
         return EcmsOutcome(chosen_points(sets, k, n), float("nan"), {}, candidate_rescale(sets, k))
-    outcome = _hybrid(pt, steps, params, sets, soc0, soc_target, charge_depleting, start_energy_j)
+    hold = (
+        EngineHold(sets, steps.time_s - steps.dt_s, params.min_engine_on_s, params.min_engine_off_s)
+        if params.holds_engine
+        else None
+    )
+    outcome = _hybrid(
+        pt, steps, params, sets, hold, soc0, soc_target, charge_depleting, start_energy_j
+    )
     return replace(outcome, ev_available=ev_available(sets, n))
+
+
+def _held(
+    hold: EngineHold | None, choices: list[IntArray], s_per_step: NDArray[np.float64]
+) -> tuple[list[IntArray], IntArray | None]:
+    """`EngineHold.apply` when there is a hold."""
+    return (choices, None) if hold is None else hold.apply(choices, s_per_step)
 
 
 def _hybrid(
@@ -83,13 +103,14 @@ def _hybrid(
     steps: Steps,
     params: EcmsParams,
     sets: list[CandidateSet],
+    hold: EngineHold | None,
     soc0: float,
     soc_target: float,
     charge_depleting: bool,
     start_energy_j: float,
 ) -> EcmsOutcome:
     """`run_ecms` of a vehicle with an engine and a battery: adaptive, fixed ``s``,
-    charge depleting, or the charge-sustaining search."""
+    charge depleting, or the charge-sustaining search; the engine held by `hold`."""
     assert pt.vehicle.battery is not None
     n = steps.n_steps
     if params.adaptive_gain_p or params.adaptive_gain_i_per_s:
@@ -104,16 +125,19 @@ def _hybrid(
             soc_target,
             pt.vehicle.battery.capacity_ah * AH_TO_C,
         )
+        # Held steps choose their engine point at s0: the engine state is what is held.
+        choices, why = _held(hold, choices, np.full(n, s0))
         return EcmsOutcome(
             chosen_points(sets, choices, n),
             s0,
             {"adaptive": True},
             candidate_rescale(sets, choices),
+            held=why,
         )
     voc_ref_v = float(pt.vehicle.battery.voc_v(soc_target))
     if params.equivalence_factor is not None:
         s = np.full(n, params.equivalence_factor)
-        k = choose(sets, s)
+        k, why = _held(hold, choose(sets, s), s)
         marginal = float("nan") if charge_depleting else params.equivalence_factor * voc_ref_v
         return EcmsOutcome(
             chosen_points(sets, k, n),
@@ -121,12 +145,13 @@ def _hybrid(
             {},
             candidate_rescale(sets, k),
             fuel_per_charge_j_per_c=marginal,
+            held=why,
         )
     window = np.ones(n)
     base = np.full(n, params.cd_equivalence_factor)
     diagnostics: dict[str, object] = {}
     if charge_depleting:
-        depleting = choose(sets, base)
+        depleting, why = _held(hold, choose(sets, base), base)
         light = chosen_cost_fields(sets, depleting, n)
         soc = trace(pt, terminal_power_w(pt, light, steps, start_energy_j), steps, soc0).soc_frac
         below = np.flatnonzero(soc[:-1] <= soc_target)
@@ -134,10 +159,10 @@ def _hybrid(
         if not below.size:
             points = chosen_points(sets, depleting, n)
             rescale = candidate_rescale(sets, depleting)
-            return EcmsOutcome(points, params.cd_equivalence_factor, diagnostics, rescale)
+            return EcmsOutcome(points, params.cd_equivalence_factor, diagnostics, rescale, held=why)
         window = (np.arange(n) >= below[0]).astype(float)
     outcome = _charge_sustaining(
-        pt, steps, params, sets, base, window, soc0, start_energy_j, diagnostics
+        pt, steps, params, sets, hold, base, window, soc0, start_energy_j, diagnostics
     )
     if charge_depleting or outcome.diagnostics["window_guard"]:
         return outcome  # s changed during the run: no single marginal value
@@ -150,6 +175,7 @@ def _charge_sustaining(
     steps: Steps,
     params: EcmsParams,
     sets: list[CandidateSet],
+    hold: EngineHold | None,
     base: NDArray[np.float64],
     window: NDArray[np.float64],
     soc0: float,
@@ -160,13 +186,13 @@ def _charge_sustaining(
     pack = pt.vehicle.battery
     assert pack is not None
     n, target, iterations = steps.n_steps, 0.0, 0
-    cache = ChoiceCache(sets, window, base)
+    cache = ChoiceCache(sets, window, base, hold)
     for _ in range(_CORRECTIONS + 1):
         root = solve_charge_sustaining(
             sets, params, pack.nominal_voltage_v, base, window, target, cache
         )
         iterations += root.iterations
-        choices = root.choices
+        choices, why = root.choices, root.held
         points = chosen_cost_fields(sets, choices, n)
         power = terminal_power_w(pt, points, steps, start_energy_j)
         tr = trace(pt, power, steps, soc0)
@@ -200,6 +226,7 @@ def _charge_sustaining(
             soc_target,
             pack.capacity_ah * AH_TO_C,
         )
+        choices, why = _held(hold, choices, np.full(n, root.equivalence_factor))
         diagnostics["window_guard"] = True
         # The guard's adaptive law is not a root search: recheck the NEC it leaves.
         points = chosen_cost_fields(sets, choices, n)
@@ -218,4 +245,5 @@ def _charge_sustaining(
         diagnostics,
         candidate_rescale(sets, choices),
         (power, tr),
+        held=why,
     )
