@@ -176,16 +176,11 @@ def evaluate_vehicle(
 ) -> list[CycleResult]:
     """Evaluate the vehicle of `spec_path` over each named cycle (minimum engine on/off
     times [s]: None keeps the strategy's defaults)."""
-    from dataclasses import replace
-
     from hevsize.evaluator import evaluate
-    from hevsize.evaluator.strategies import strategy_params
+    from hevsize.evaluator.strategies import configured
 
     vehicle = load_vehicle(spec_path)
-    _, params = strategy_params(strategy)
-    hold = {"min_engine_on_s": min_engine_on_s, "min_engine_off_s": min_engine_off_s}
-    chosen: dict[str, Any] = {k: v for k, v in hold.items() if v is not None}
-    params = replace(params, **chosen)
+    params = configured(strategy, min_engine_on_s, min_engine_off_s)
     return [
         evaluate(vehicle, cycles.load_cycle(name), strategy=params, scheme=scheme)
         for name in cycle_names

@@ -465,9 +465,13 @@ def design_command(
     cycles: Annotated[
         str, typer.Option("--cycles", help="Comma-separated cycles to evaluate.")
     ] = "udds,hwfet,wltc3b,us06",
-    strategy: Annotated[Strategy, typer.Option("--strategy", help="Energy management.")] = (
-        Strategy.ecms
-    ),
+    strategy: Annotated[
+        Strategy | None,
+        typer.Option(
+            "--strategy",
+            help="Energy management (default: the targets' design.strategy, else ecms).",
+        ),
+    ] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
     force: Annotated[
         bool, typer.Option("--force", help="Replace a foreign OUTPUT folder.")
@@ -499,7 +503,7 @@ def design_command(
             targets,
             outdir=outdir,
             cycle_names=[c.strip() for c in cycles.split(",") if c.strip()],
-            strategy=strategy.evaluator_name,
+            strategy=None if strategy is None else strategy.evaluator_name,
             plots=plots,
             force=force,
             progress=lambda message: bar.update(task, description=message),

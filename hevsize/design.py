@@ -26,10 +26,12 @@ from hevsize import units
 from hevsize.cycles import load_cycle
 from hevsize.energy import EnergyEvaluation, evaluate_energy
 from hevsize.errors import InputError, located
+from hevsize.evaluator.strategies import configured
 from hevsize.outputs import atomic_output_dir, check_output_dir
 from hevsize.performance import evaluate_performance
 from hevsize.report import DesignOutcome, write_report
 from hevsize.sizing import SizingResult, size
+from hevsize.sizing.cycles import energy_management
 from hevsize.sizing.targets import COMBINED_CYCLE, DesignTargets
 from hevsize.sizing.verify import MARGIN_TOL_FRAC, achieved_margin
 from hevsize.spec.common import building, read_yaml
@@ -96,13 +98,18 @@ def run_design(
     *,
     outdir: str | Path | None,
     cycle_names: Sequence[str] = DEFAULT_CYCLES,
-    strategy: str = "ecms",
+    strategy: str | None = None,
     plots: bool = True,
     force: bool = False,
     refine: bool = True,
     progress: Progress | None = None,
 ) -> DesignRun:
-    """Run the design pipeline on `targets_path` (see the module docstring)."""
+    """Run the design pipeline on `targets_path` (see the module docstring).
+
+    `strategy` names the energy management of every cycle run, sizing included; None takes
+    the targets file's ``design.strategy`` (ECMS for a vehicle file). Its minimum engine
+    on- and off-times come from the targets file (``design.min_engine_on_s``, ...).
+    """
     say = progress or (lambda _message: None)
     if not cycle_names:
         raise InputError(located(None, "--cycles", "give at least one cycle"))
@@ -114,9 +121,13 @@ def run_design(
     sizing: SizingResult | None = None
     if is_vehicle_file(targets_path):
         vehicle = load_vehicle_file(targets_path)
-        name = vehicle.name
+        name, management = vehicle.name, configured(strategy or "ecms")
     else:
         name, targets = load_design_targets(targets_path)
+        if strategy is not None:
+            options = dataclasses.replace(targets.options, strategy=strategy)
+            targets = dataclasses.replace(targets, options=options)
+        management = energy_management(targets.options)
         say("sizing the powertrain")
         sizing = size(targets, refine=refine)
         if sizing.vehicle is None:
@@ -126,7 +137,7 @@ def run_design(
     say("forward performance")
     performance = evaluate_performance(vehicle)
     say(f"cycles: {', '.join(cycle_names)}")
-    energy = evaluate_energy(vehicle, cycle_names, strategy=strategy)
+    energy = evaluate_energy(vehicle, cycle_names, strategy=management)
     if sizing is not None:
         sizing = budgets_as_reported(sizing, targets, energy)
     outcome = DesignOutcome(

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from hevsize import cycles as cycle_lib
 from hevsize import units
 from hevsize.evaluator import CycleResult, evaluate
+from hevsize.evaluator.strategies import StrategyParams
 from hevsize.metrics import (
     CombinedMetrics,
     CycleMetrics,
@@ -90,7 +91,7 @@ class EnergyEvaluation:
     plugin_combined
         Plug-ins: 55/45 of the utility-factor weighted results (the EcoCAR figure).
     strategy
-        Energy-management strategy used.
+        Energy-management strategy used: a name, or the parameters with which it ran.
     notes
         Diagnostics worth a reader's attention (unmet demand).
     """
@@ -98,7 +99,7 @@ class EnergyEvaluation:
     cycles: Mapping[str, CycleEnergy]
     combined: CombinedMetrics | None
     plugin_combined: CombinedMetrics | None
-    strategy: str
+    strategy: str | StrategyParams
     notes: tuple[str, ...] = field(default=())
 
     @property
@@ -108,7 +109,7 @@ class EnergyEvaluation:
 
 
 def evaluate_energy(
-    vehicle: Vehicle, cycle_names: Sequence[str], *, strategy: str = "ecms"
+    vehicle: Vehicle, cycle_names: Sequence[str], *, strategy: str | StrategyParams = "ecms"
 ) -> EnergyEvaluation:
     """Run the regulatory cycle evaluation of `vehicle` (see the module docstring)."""
     found = {name: _cycle_energy(vehicle, name, strategy) for name in cycle_names}
@@ -138,7 +139,7 @@ def evaluate_energy(
     )
 
 
-def _cycle_energy(vehicle: Vehicle, name: str, strategy: str) -> CycleEnergy:
+def _cycle_energy(vehicle: Vehicle, name: str, strategy: str | StrategyParams) -> CycleEnergy:
     cycle = cycle_lib.load_cycle(name)
     if vehicle.architecture is Architecture.bev:
         result = evaluate(vehicle, cycle, strategy=strategy)
@@ -166,7 +167,7 @@ def _reached_cs(vehicle: Vehicle, run: CycleResult) -> bool:
 
 
 def _charge_depleting_runs(
-    vehicle: Vehicle, cycle: cycle_lib.Cycle, strategy: str
+    vehicle: Vehicle, cycle: cycle_lib.Cycle, strategy: str | StrategyParams
 ) -> tuple[CycleResult, ...]:
     """Repeat `cycle` from full charge until a repetition reaches the CS SOC."""
     assert vehicle.battery is not None

@@ -134,3 +134,41 @@ def test_a_budget_is_judged_on_the_figure_the_report_shows(tmp_path: Path) -> No
     reported = float(targets.loc["fuel budget on combined", "value"])
     assert reported == pytest.approx(uf_fuel, rel=1e-9)
     assert reported > 2.0  # the budget is missed, as the verdict says
+
+
+def _cycles_csv(out: Path):  # type: ignore[no-untyped-def]
+    import pandas as pd
+
+    return pd.read_csv(out / "cycles.csv").set_index("cycle")
+
+
+def test_the_energy_management_of_the_targets_file_runs_every_cycle(tmp_path: Path) -> None:
+    """``design.strategy`` and the minimum engine times of a targets file are what the
+    report's cycles ran with (sizing included); ``--strategy`` overrides the name."""
+    text = (SPECS / "targets_p2_hybrid_sedan.yaml").read_text(encoding="utf-8")
+    held = tmp_path / "held.yaml"
+    held.write_text(text + "design: {min_engine_on_s: 5, min_engine_off_s: 3}\n", "utf-8")
+    rules = tmp_path / "rules.yaml"
+    rules.write_text(text + "design: {strategy: rule_based}\n", "utf-8")
+    for spec, out in ((SPECS / "targets_p2_hybrid_sedan.yaml", "free"), (held, "held")):
+        code, _, stderr = _design(spec, tmp_path / out)
+        assert code == 0, stderr
+    free, hold = _cycles_csv(tmp_path / "free"), _cycles_csv(tmp_path / "held")
+    assert set(free["strategy"]) == {"ecms"}
+    assert set(hold["strategy"]) == {"ecms, engine on >= 5 s, off >= 3 s"}
+    assert all(hold["engine starts [-]"] < free["engine starts [-]"])
+    assert _design(rules, tmp_path / "rules")[0] in (0, 1)
+    assert set(_cycles_csv(tmp_path / "rules")["strategy"]) == {
+        "rule_based, engine on >= 5 s, off >= 3 s"
+    }
+    _design(rules, tmp_path / "override", "--strategy", "ecms")
+    assert set(_cycles_csv(tmp_path / "override")["strategy"]) == {"ecms"}
+
+
+def test_a_negative_minimum_engine_time_is_exit_2(tmp_path: Path) -> None:
+    text = (SPECS / "targets_p2_hybrid_sedan.yaml").read_text(encoding="utf-8")
+    spec = tmp_path / "bad.yaml"
+    spec.write_text(text + "design: {min_engine_off_s: -1}\n", "utf-8")
+    code, _, stderr = _design(spec, tmp_path / "r")
+    assert code == 2
+    assert "design.min_engine_off_s" in stderr and len(stderr.strip().splitlines()) == 1

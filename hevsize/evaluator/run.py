@@ -120,6 +120,13 @@ def evaluate(
             start_energy_j=engine_start_energy_j,
         )
         s = float("nan")
+    if vehicle.engine is not None and vehicle.battery is not None:
+        # The engine hold the strategy ran with (`hevsize.evaluator.dwell`, rule timers).
+        hold = {
+            "min_engine_on_s": params.min_engine_on_s,
+            "min_engine_off_s": params.min_engine_off_s,
+        }
+        diagnostics = {**diagnostics, **hold}
     return assemble(
         pt,
         steps,

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from types import MappingProxyType
+from typing import Any
 
 from hevsize.errors import InputError, located
 from hevsize.evaluator.ecms import EcmsParams
@@ -36,3 +38,20 @@ def strategy_params(strategy: str | StrategyParams) -> tuple[str, StrategyParams
         raise InputError(
             located(None, "strategy", f"unknown strategy {strategy!r}; valid: {valid}")
         ) from None
+
+
+def configured(
+    name: str, min_engine_on_s: float | None = None, min_engine_off_s: float | None = None
+) -> str | StrategyParams:
+    """A strategy by name with the minimum engine on- and off-times given (None keeps the
+    strategy's own default); the bare name when neither is given.
+
+    Raises
+    ------
+    InputError
+        Unknown name (`strategy_params`).
+    """
+    _, params = strategy_params(name)
+    hold = {"min_engine_on_s": min_engine_on_s, "min_engine_off_s": min_engine_off_s}
+    given: dict[str, Any] = {k: v for k, v in hold.items() if v is not None}
+    return replace(params, **given) if given else name

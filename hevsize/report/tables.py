@@ -496,12 +496,22 @@ def _wh_per_km(energy_j: float, distance_m: float) -> float:
     return units.j_per_m_to_wh_per_km(energy_j / distance_m)
 
 
+def strategy_label(result: CycleResult) -> str:
+    """The strategy of a run with the minimum engine on/off-times it held, if any
+    (``"ecms, engine on >= 5 s, off >= 3 s"``)."""
+    on = float(result.diagnostics.get("min_engine_on_s", 0.0))
+    off = float(result.diagnostics.get("min_engine_off_s", 0.0))
+    if not (on or off):
+        return result.strategy
+    return f"{result.strategy}, engine on >= {on:g} s, off >= {off:g} s"
+
+
 def _cycle_row(name: str, result: CycleResult, metrics: CycleMetrics | None) -> dict[str, Any]:
     nan = math.nan
     m = metrics
     return {
         "cycle": name,
-        "strategy": result.strategy,
+        "strategy": strategy_label(result),
         "duration [s]": result.duration_s,
         "distance [km]": result.distance_m / units.KM_TO_M,
         # the metrics' fuel: corrected to zero NEC on charge-sustaining runs

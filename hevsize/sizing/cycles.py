@@ -21,12 +21,21 @@ import numpy as np
 from hevsize.cycles import Cycle, load_cycle
 from hevsize.energy import reported_fuel_kg, uses_corrected_fuel
 from hevsize.evaluator import CycleResult, evaluate
+from hevsize.evaluator.strategies import StrategyParams, configured
 from hevsize.metrics import fuel_energy_j, utility_factor_frac, weighted_per_distance
 from hevsize.roadload import Glider, wheel_demand, wheel_energy_summary
-from hevsize.sizing.targets import COMBINED_CYCLE
+from hevsize.sizing.targets import COMBINED_CYCLE, DesignOptions
 from hevsize.vehicle import Architecture, Vehicle
 
-_CACHE: dict[tuple[int, str, str], CycleResult] = {}
+#: A strategy by name, or by its parameters (`hevsize.evaluator.strategies`).
+Strategy = str | StrategyParams
+_CACHE: dict[tuple[int, str, str, Strategy], CycleResult] = {}
+
+
+def energy_management(options: DesignOptions) -> Strategy:
+    """The strategy a design's cycles are evaluated with: `DesignOptions.strategy` with its
+    minimum engine on- and off-times (`hevsize.evaluator.strategies.configured`)."""
+    return configured(options.strategy, options.min_engine_on_s, options.min_engine_off_s)
 
 
 @cache
@@ -41,8 +50,8 @@ def positive_wheel_energy_j_per_m(cycle: str, glider: Glider) -> float:
     return float(summary.positive_energy_j_per_m)
 
 
-def _run(vehicle: Vehicle, cycle: str, mode: str, strategy: str) -> CycleResult:
-    key = (id(vehicle), cycle, mode)
+def _run(vehicle: Vehicle, cycle: str, mode: str, strategy: Strategy) -> CycleResult:
+    key = (id(vehicle), cycle, mode, strategy)
     if key not in _CACHE:
         if len(_CACHE) > 64:
             _CACHE.clear()
@@ -50,7 +59,7 @@ def _run(vehicle: Vehicle, cycle: str, mode: str, strategy: str) -> CycleResult:
     return _CACHE[key]
 
 
-def _evaluate(vehicle: Vehicle, cycle: Cycle, mode: str, strategy: str) -> CycleResult:
+def _evaluate(vehicle: Vehicle, cycle: Cycle, mode: str, strategy: Strategy) -> CycleResult:
     pack = vehicle.battery
     if mode == "ev" and pack is not None:
         return evaluate(
@@ -64,13 +73,13 @@ def _evaluate(vehicle: Vehicle, cycle: Cycle, mode: str, strategy: str) -> Cycle
     return evaluate(vehicle, cycle, strategy=strategy, charge_mode="charge_sustaining")
 
 
-def ev_energy_j_per_m(vehicle: Vehicle, cycle: str, strategy: str = "ecms") -> float:
+def ev_energy_j_per_m(vehicle: Vehicle, cycle: str, strategy: Strategy = "ecms") -> float:
     """DC battery energy per distance in EV / charge-depleting operation [J/m]."""
     result = _run(vehicle, cycle, "ev", strategy)
     return result.battery_dc_energy_j / result.distance_m
 
 
-def cs_fuel_m3_per_m(vehicle: Vehicle, cycle: str, strategy: str = "ecms") -> float:
+def cs_fuel_m3_per_m(vehicle: Vehicle, cycle: str, strategy: Strategy = "ecms") -> float:
     """Charge-sustaining fuel volume per distance [m³/m], corrected to zero net energy
     change where the strategy allows (`hevsize.energy.reported_fuel_kg`)."""
     result = _run(vehicle, cycle, "cs", strategy)
@@ -108,7 +117,9 @@ def _range_end_soc(vehicle: Vehicle) -> float:
     return vehicle.cs_soc_frac
 
 
-def ev_range(vehicle: Vehicle, cycle: str, expected_m: float, strategy: str = "ecms") -> RangeRun:
+def ev_range(
+    vehicle: Vehicle, cycle: str, expected_m: float, strategy: Strategy = "ecms"
+) -> RangeRun:
     """All-electric range: the cycle repeated from a full window, up to the first step with
     the engine on, with demand the powertrain cannot meet, or with the SOC at the bottom
     of the window's charge-sustaining point `Vehicle.cs_soc_frac` (SAE J1711's actual
@@ -172,7 +183,7 @@ class Consumption:
     unmet_energy_j: float
 
 
-def consumption(vehicle: Vehicle, cycle: str, strategy: str = "ecms") -> Consumption:
+def consumption(vehicle: Vehicle, cycle: str, strategy: Strategy = "ecms") -> Consumption:
     """CS figures, UF-weighted with the CD figures for a plug-in; 55/45 for "combined"."""
     parts = [_one_cycle(vehicle, name, strategy) for name, _ in _cycles_of(cycle)]
     if len(parts) == 1:
@@ -197,7 +208,7 @@ def _figures(vehicle: Vehicle, result: CycleResult, *, grid: bool) -> tuple[floa
     return fuel_kg / vehicle.fuel.density_kg_per_m3 / result.distance_m, energy
 
 
-def _one_cycle(vehicle: Vehicle, cycle: str, strategy: str) -> Consumption:
+def _one_cycle(vehicle: Vehicle, cycle: str, strategy: Strategy) -> Consumption:
     bev = vehicle.engine is None
     cs = _run(vehicle, cycle, "ev" if bev else "cs", strategy)
     fuel_cs, energy_cs = _figures(vehicle, cs, grid=bev)

@@ -135,7 +135,7 @@ def _initial_figures(targets: DesignTargets) -> ConsumptionFigures:
 
 
 def _measured_figures(targets: DesignTargets, design: Design) -> ConsumptionFigures:
-    vehicle, strategy = design.vehicle, targets.options.strategy
+    vehicle, strategy = design.vehicle, cy.energy_management(targets.options)
     ev = cs = ev_wheel = cs_wheel = math.nan
     if targets.ev_range is not None and vehicle.battery is not None:
         ev = cy.ev_energy_j_per_m(vehicle, targets.ev_range.cycle, strategy)

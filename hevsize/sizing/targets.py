@@ -192,6 +192,8 @@ class DesignOptions:
     fuel_name: str = "gasoline_e10"
     aux: AuxiliaryLoads = field(default_factory=AuxiliaryLoads)
     strategy: str = "ecms"
+    min_engine_on_s: float | None = None
+    min_engine_off_s: float | None = None
     refine_max_passes: int = 3
 
     def margin_frac(self, target: str) -> float:

@@ -207,7 +207,7 @@ def check_ev_range(design: Design, targets: DesignTargets) -> tuple[float, str]:
     vehicle = design.vehicle
     target = targets.ev_range
     assert target is not None
-    run = cy.ev_range(vehicle, target.cycle, target.range_m, targets.options.strategy)
+    run = cy.ev_range(vehicle, target.cycle, target.range_m, cy.energy_management(targets.options))
     note = f"{target.cycle} repeated"
     if run.fuel_kg > 1e-3:
         note += f"; blended: {run.fuel_kg:.2f} kg fuel"
@@ -221,7 +221,7 @@ def check_total_range(design: Design, targets: DesignTargets) -> tuple[float, st
     vehicle = design.vehicle
     target = targets.total_range
     assert target is not None
-    strategy = targets.options.strategy
+    strategy = cy.energy_management(targets.options)
     ev = 0.0
     if vehicle.plug_in or vehicle.engine is None:
         ev = cy.ev_range(vehicle, target.cycle, target.range_m, strategy).range_m
@@ -236,7 +236,9 @@ def check_fuel_budget(design: Design, targets: DesignTargets) -> tuple[float, st
     """Fuel per distance on the cycle (UF-weighted for plug-ins) [m³/m]."""
     vehicle = design.vehicle
     assert targets.fuel_budget is not None
-    result = cy.consumption(vehicle, targets.fuel_budget.cycle, targets.options.strategy)
+    result = cy.consumption(
+        vehicle, targets.fuel_budget.cycle, cy.energy_management(targets.options)
+    )
     return result.fuel_m3_per_m, _budget_note(result)
 
 
@@ -244,7 +246,9 @@ def check_energy_budget(design: Design, targets: DesignTargets) -> tuple[float, 
     """Fuel (LHV) + battery DC energy per distance (UF-weighted for plug-ins) [J/m]."""
     vehicle = design.vehicle
     assert targets.energy_budget is not None
-    result = cy.consumption(vehicle, targets.energy_budget.cycle, targets.options.strategy)
+    result = cy.consumption(
+        vehicle, targets.energy_budget.cycle, cy.energy_management(targets.options)
+    )
     return result.energy_j_per_m, _budget_note(result)
 
 

@@ -271,6 +271,18 @@ class DesignSpec(StrictModel):
     margins_pct: dict[str, float] = Field(default_factory=dict)
     specific_masses: SpecificMassSpec = Field(default_factory=SpecificMassSpec)
     strategy: Literal["ecms", "rule_based"] = "ecms"
+    min_engine_on_s: float | None = Field(
+        default=None,
+        ge=0,
+        lt=600,
+        description="Minimum engine on-time [s]; default: the strategy's (ECMS 0, rules 5).",
+    )
+    min_engine_off_s: float | None = Field(
+        default=None,
+        ge=0,
+        lt=600,
+        description="Minimum engine off-time [s]; default: the strategy's (ECMS 0, rules 3).",
+    )
     fuel: Literal["gasoline_e0", "gasoline_e10", "e85", "diesel_ulsd", "b20"] = "gasoline_e10"
 
     @field_validator("engine_map")
@@ -411,6 +423,8 @@ class TargetsFile(StrictModel):
             fuel_name=d.fuel,
             aux=self.aux.build(),
             strategy=d.strategy,
+            min_engine_on_s=d.min_engine_on_s,
+            min_engine_off_s=d.min_engine_off_s,
         )
 
 
