@@ -57,6 +57,11 @@ def test_every_step_is_labelled_consistently_with_the_engine(arch: str, strategy
         assert labels == {Why.off}
     else:
         assert labels <= (ECMS_LABELS if strategy == "ecms" else RULE_LABELS)
+    modes = r.time_by_mode_s()  # a partition of the cycle time, too
+    assert sum(modes.values()) == pytest.approx(r.duration_s, rel=1e-12)
+    ev = np.asarray(r.steps["mode"]) == 1
+    assert modes["ev"] == pytest.approx(float(np.sum(r.steps["dt_s"][ev])), rel=1e-12)
+    assert not np.any(on[ev])  # EV mode: engine off
     frame = r.to_dataframe()
     assert set(frame.loc[frame["engine_on"], "engine_on_reason_name"]) <= {w.name for w in Why}
 

@@ -207,6 +207,12 @@ class CycleResult:
         )
         return {r.name: float(totals[r]) for r in EngineOnReason if r is not EngineOnReason.off}
 
+    def time_by_mode_s(self) -> dict[str, float]:
+        """Time per `Mode` [s], by name (zeros included); the values add up to
+        `duration_s`."""
+        totals = np.bincount(self.steps["mode"], weights=self.steps["dt_s"], minlength=len(Mode))
+        return {m.name: float(totals[m]) for m in Mode}
+
     def to_dataframe(self) -> pd.DataFrame:
         """The per-step arrays as a pandas DataFrame (one row per step, `STEP_FIELDS`),
         with the names of the modes and engine-on reasons."""

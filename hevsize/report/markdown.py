@@ -253,6 +253,7 @@ def _cycles(tables: ReportTables) -> str:
         "unmet demand [Wh]",
     ]
     why = [c for c in frame.columns if c.startswith("engine on, ") and frame[c].any()]
+    modes = [c for c in frame.columns if c.startswith("time ") and frame[c].any()]
     return (
         "Backward (quasi-static) evaluation of each cycle; `cycles.csv` has every "
         "column. The fuel of a charge-sustaining ECMS run is corrected to zero net energy "
@@ -263,6 +264,8 @@ def _cycles(tables: ReportTables) -> str:
         + "\n"
         + markdown_table(frame, soc)
         + _why_engine_runs(frame, why)
+        + "\nTime in each operating mode, in % of the cycle time (`Mode`, docs/evaluator.md):"
+        "\n\n" + markdown_table(frame, ["cycle", *modes])
     )
 
 

@@ -534,6 +534,10 @@ def _cycle_row(name: str, result: CycleResult, metrics: CycleMetrics | None) -> 
             f"engine on, {reason.replace('_', ' ')} [%]": _pct(t / result.duration_s)
             for reason, t in result.engine_on_time_by_reason_s().items()
         },
+        **{
+            f"time {mode.replace('_', ' ')} [%]": _pct(t / result.duration_s)
+            for mode, t in result.time_by_mode_s().items()
+        },
         "regen recovered [%]": _pct(result.regen_recovered_frac),
         "unmet demand [Wh]": result.unmet.energy_j / units.WH_TO_J,
         "audit residual [%]": _pct(result.audit.relative_residual),
