@@ -472,6 +472,18 @@ def design_command(
             help="Energy management (default: the targets' design.strategy, else ecms).",
         ),
     ] = None,
+    min_engine_on: Annotated[
+        float | None,
+        typer.Option(
+            "--min-engine-on", min=0.0, help="Minimum engine on-time [s] (default: the file's)."
+        ),
+    ] = None,
+    min_engine_off: Annotated[
+        float | None,
+        typer.Option(
+            "--min-engine-off", min=0.0, help="Minimum engine off-time [s] (default: the file's)."
+        ),
+    ] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
     force: Annotated[
         bool, typer.Option("--force", help="Replace a foreign OUTPUT folder.")
@@ -504,6 +516,8 @@ def design_command(
             outdir=outdir,
             cycle_names=[c.strip() for c in cycles.split(",") if c.strip()],
             strategy=None if strategy is None else strategy.evaluator_name,
+            min_engine_on_s=min_engine_on,
+            min_engine_off_s=min_engine_off,
             plots=plots,
             force=force,
             progress=lambda message: bar.update(task, description=message),

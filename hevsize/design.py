@@ -99,6 +99,8 @@ def run_design(
     outdir: str | Path | None,
     cycle_names: Sequence[str] = DEFAULT_CYCLES,
     strategy: str | None = None,
+    min_engine_on_s: float | None = None,
+    min_engine_off_s: float | None = None,
     plots: bool = True,
     force: bool = False,
     refine: bool = True,
@@ -106,9 +108,10 @@ def run_design(
 ) -> DesignRun:
     """Run the design pipeline on `targets_path` (see the module docstring).
 
-    `strategy` names the energy management of every cycle run, sizing included; None takes
-    the targets file's ``design.strategy`` (ECMS for a vehicle file). Its minimum engine
-    on- and off-times come from the targets file (``design.min_engine_on_s``, ...).
+    `strategy` names the energy management of every cycle run, sizing included, and
+    `min_engine_on_s` / `min_engine_off_s` its minimum engine times [s]; None takes the
+    targets file's (``design.strategy``, ``design.min_engine_on_s``, ...), else ECMS with
+    the strategy's own times.
     """
     say = progress or (lambda _message: None)
     if not cycle_names:
@@ -119,14 +122,20 @@ def run_design(
         check_output_dir(outdir, force=force)
     say("reading the specification")
     sizing: SizingResult | None = None
+    given: dict[str, Any] = {
+        "strategy": strategy,
+        "min_engine_on_s": min_engine_on_s,
+        "min_engine_off_s": min_engine_off_s,
+    }
+    chosen: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
     if is_vehicle_file(targets_path):
         vehicle = load_vehicle_file(targets_path)
-        name, management = vehicle.name, configured(strategy or "ecms")
+        name = vehicle.name
+        management = configured(strategy or "ecms", min_engine_on_s, min_engine_off_s)
     else:
         name, targets = load_design_targets(targets_path)
-        if strategy is not None:
-            options = dataclasses.replace(targets.options, strategy=strategy)
-            targets = dataclasses.replace(targets, options=options)
+        options = dataclasses.replace(targets.options, **chosen)
+        targets = dataclasses.replace(targets, options=options)
         management = energy_management(targets.options)
         say("sizing the powertrain")
         sizing = size(targets, refine=refine)

@@ -163,6 +163,9 @@ def test_the_energy_management_of_the_targets_file_runs_every_cycle(tmp_path: Pa
     }
     _design(rules, tmp_path / "override", "--strategy", "ecms")
     assert set(_cycles_csv(tmp_path / "override")["strategy"]) == {"ecms"}
+    vehicle = SPECS / "vehicle_p2_p4_hybrid_suv.yaml"
+    assert _design(vehicle, tmp_path / "v", "--min-engine-on", "5")[0] == 0
+    assert set(_cycles_csv(tmp_path / "v")["strategy"]) == {"ecms, engine on >= 5 s, off >= 0 s"}
 
 
 def test_a_negative_minimum_engine_time_is_exit_2(tmp_path: Path) -> None:

@@ -7,21 +7,25 @@ HWFET, 13 of the runs under 3 s). Real controllers hold the engine state for a m
 time (drivability, NVH, catalyst temperature); FASTSim holds the engine on at least
 ``min_fc_time_on`` [s] (Brooker et al., "FASTSim: A Model to Estimate Vehicle Efficiency,
 Cost and Performance", SAE 2015-01-0973). `EngineHold` applies the same rule to a choice
-over the whole cycle, on arrays (no loop over time):
+over the whole cycle, in one pass over its engine runs (`hold_engine`):
 
-1. every engine run lasts at least ``min_on_s``: from each start, the steps that begin
-   within ``min_on_s`` of it run the engine (``min_on_time``);
-2. a stop shorter than ``min_off_s`` between two runs is not made: the engine keeps
-   running through it (``min_off_time``);
+1. a run closer than ``min_off_s`` to the engine's previous run joins it: the stop is not
+   made, the engine keeps running through it (``min_off_time``);
+2. otherwise the run is a start, and the engine runs at least ``min_on_s`` from it
+   (``min_on_time``); a start is timed once, as by a controller's timer;
 
 where a step is held on, its candidate becomes the least-cost engine-on candidate at that
-step's ``s`` (at rest and when braking, the engine idling decoupled). The rule only ever
-adds engine-on steps, so it never takes away an engine the demand needs. A cycle's first
-start and its last stop are free (the engine is off before the cycle and may stop at its
-end).
+step's ``s`` (at rest and when braking, the engine idling decoupled); a step without a
+feasible engine-on candidate ends a hold. The rule only ever adds engine-on steps, so it
+never takes away an engine the demand needs. A cycle's first start and its last stop are
+free (the engine is off before the cycle and may stop at its end). Adaptive ECMS applies
+the same times as timers inside its loop
+(`hevsize.evaluator.recurrence.adaptive_ecms_loop`).
 """
 
 from __future__ import annotations
+
+import bisect
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,16 +38,21 @@ BoolArray = NDArray[np.bool_]
 FloatArray = NDArray[np.float64]
 
 
-def _ranges(starts: IntArray, stops: IntArray, n: int) -> BoolArray:
-    """Mask of the union of the index ranges ``[starts[j], stops[j])`` over ``0..n-1``."""
-    edges = np.bincount(starts, minlength=n + 1) - np.bincount(stops, minlength=n + 1)
-    return np.asarray(np.cumsum(edges[:n]) > 0)
-
-
 def hold_engine(
-    on: BoolArray, start_time_s: FloatArray, min_on_s: float, min_off_s: float
+    on: BoolArray,
+    start_time_s: FloatArray,
+    min_on_s: float,
+    min_off_s: float,
+    can: BoolArray | None = None,
 ) -> tuple[BoolArray, BoolArray]:
     """Steps to hold on by the minimum on-time and by the minimum off-time.
+
+    A pass over the engine runs of `on` (a few dozen per cycle, not the steps): a run
+    closer than ``min_off_s`` to the engine's previous one joins it (the stop is bridged);
+    otherwise it is a start, and the engine runs at least until ``min_on_s`` after it.
+    A start is timed once: a run that joins one already held does not restart the
+    on-time (as a controller's timer). Steps where `can` is False (no feasible engine-on
+    candidate) are never held: a hold ends there, and a stop containing one is made.
 
     Parameters
     ----------
@@ -53,28 +62,38 @@ def hold_engine(
         Time at which each step begins [s].
     min_on_s, min_off_s
         Minimum engine on- and off-times [s].
+    can
+        Per step, whether the engine can be held on there (default: everywhere).
 
     Returns
     -------
     by_on_time, by_off_time
-        Engine-off steps of `on` that the minimum on-time (rule 1 of the module), and then
-        the minimum off-time (rule 2), turn on.
+        Engine-off steps of `on` turned on by the minimum on-time, and by the minimum
+        off-time.
     """
     n = on.size
-    before = np.concatenate(([False], on[:-1]))
-    starts = np.flatnonzero(on & ~before)
-    ends = np.searchsorted(start_time_s, start_time_s[starts] + min_on_s, side="left")
-    running = on | _ranges(starts, np.maximum(ends, starts + 1), n)
-    before = np.concatenate(([False], running[:-1]))
-    after = np.concatenate((running[1:], [False]))
-    gap_first = np.flatnonzero(~running & before)  # a stop after a run
-    restart = np.flatnonzero(~running & after) + 1  # the first step of the next run
-    nxt = np.searchsorted(restart, gap_first, side="right")
-    internal = nxt < restart.size
-    gap_first, gap_end = gap_first[internal], restart[nxt[internal]]
-    short = start_time_s[gap_end] - start_time_s[gap_first] < min_off_s
-    through = _ranges(gap_first[short], gap_end[short], n)
-    return running & ~on, through
+    edges = np.diff(np.concatenate(([0], on.astype(np.int8), [0])))
+    starts, stops = np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()
+    blocked = [] if can is None else np.flatnonzero(~can).tolist()
+    times = start_time_s.tolist()
+    by_on, by_off = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    end = -1  # the first step after the current (held) run; -1 before the first start
+    for first, stop in zip(starts, stops, strict=True):
+        near = end >= 0 and (first <= end or times[first] - times[end] < min_off_s)
+        if near and _next_blocked(blocked, end, n) >= first:
+            by_off[end:first] = True  # bridged (empty when the run starts inside the hold)
+            end = max(end, stop)
+            continue
+        held = bisect.bisect_left(times, times[first] + min_on_s)
+        end = max(stop, min(held, _next_blocked(blocked, stop, n)))
+        by_on[stop:end] = True
+    return by_on & ~on, by_off & ~on & ~by_on
+
+
+def _next_blocked(blocked: list[int], index: int, n: int) -> int:
+    """The first entry of the sorted `blocked` at or after `index` (`n` when none)."""
+    i = bisect.bisect_left(blocked, index)
+    return blocked[i] if i < len(blocked) else n
 
 
 class EngineHold:
@@ -110,9 +129,9 @@ class EngineHold:
         on = np.zeros(self.start_time_s.size, dtype=bool)
         for c, engine, k in zip(self.sets, self.engine, choices, strict=True):
             on[c.index] = engine[np.arange(k.size), k]
-        by_on, by_off = hold_engine(on, self.start_time_s, self.min_on_s, self.min_off_s)
+        by_on, by_off = hold_engine(on, self.start_time_s, self.min_on_s, self.min_off_s, self.can)
         why = np.where(by_on, EngineOnReason.min_on_time, 0)
-        why = np.where(by_off, EngineOnReason.min_off_time, why) * self.can
+        why = np.where(by_off, EngineOnReason.min_off_time, why)
         out = []
         for c, engine, k in zip(self.sets, self.engine, choices, strict=True):
             rows = np.flatnonzero(why[c.index])

@@ -62,7 +62,7 @@ class EcmsParams:
         0 and 0, is the instantaneous ECMS of the literature, free to start the engine at
         any step: the near-optimal benchmark, and the run the zero-NEC fuel correction is
         validated on. The rule-based strategy's 5 s and 3 s give drivability-constrained
-        figures (measured: 0.2-4.4 % more fuel, 30-80 % fewer starts; docs/evaluator.md).
+        figures (measured: 0.2-3.2 % more fuel, 20-70 % fewer starts; docs/evaluator.md).
     grid
         The sampled continuous choices (`CandidateGrid`).
     """
@@ -265,8 +265,9 @@ def _split_bracket(
 ) -> tuple[FloatArray, list[IntArray], IntArray | None]:
     """``s`` per step switching once from `lo` to `hi` where the net charge is closest
     to the target: resolves the jump of the piecewise-constant ΔQ(s) when many steps are
-    indifferent at the same ``s`` (repeated cycle segments). Also the choices (the plain
-    ones joined at the switch, then held as the cache holds them) and their hold reasons."""
+    indifferent at the same ``s`` (repeated cycle segments). Also the choices (joined at
+    the switch; with the cache's hold, held again to mend the seam) and their hold
+    reasons."""
     n = window.size
     c_lo, c_hi = cache.get(lo), cache.get(hi)
     q_lo = step_charge_c(sets, c_lo, n, window)
@@ -276,12 +277,14 @@ def _split_bracket(
     k = int(np.argmin(np.abs(prefix + suffix - target_c)))
     early = np.arange(n) < k
     s_steps = np.where(early, per_step(lo), per_step(hi))
-    lo_raw, hi_raw = cache.unheld(lo), cache.unheld(hi)
-    choices = [np.where(early[c.index], a, b) for c, a, b in zip(sets, lo_raw, hi_raw, strict=True)]
+    choices = [np.where(early[c.index], a, b) for c, a, b in zip(sets, c_lo, c_hi, strict=True)]
     if cache.hold is None:
         return s_steps, choices, None
+    # Both sides already hold the engine: holding the join again only mends the seam.
     held, why = cache.hold.apply(choices, s_steps)
-    return s_steps, held, why
+    lo_why, hi_why = cache.with_reasons(lo)[1], cache.with_reasons(hi)[1]
+    assert lo_why is not None and hi_why is not None
+    return s_steps, held, np.where(why != 0, why, np.where(early, lo_why, hi_why))
 
 
 def solve_charge_sustaining(
@@ -301,6 +304,12 @@ def solve_charge_sustaining(
     for the SOC dependence the reference SOC neglects). If ΔQ jumps across the tolerance
     band, the final bracket is split in time (`_split_bracket`). The choices come from a
     `ChoiceCache` (pass one to share it between searches on the same candidates).
+
+    With the cache's `EngineHold` the monotony holds only roughly: a hold can add engine
+    time where a step's plain choice changes, so the held ΔQ(s) may rise by small steps
+    (up to ~40 % of the band measured, mild 48 V on HWFET). The bisection then still ends
+    on a bracket of a sign change, not necessarily the only one; the caller's correction
+    passes and J1711 check on the actual trace decide whether the run is sustained.
     """
     lo, hi = params.equivalence_bracket
     tol = 0.5 * params.nec_tolerance_frac

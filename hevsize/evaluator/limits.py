@@ -125,7 +125,9 @@ def enforce_battery_limits(
             changed = True
         moving = (steps.force_n > 0.0) & (steps.speed_m_per_s > 0.0)
         traction = np.flatnonzero(bad & (power > 0.0) & moving)
-        charging = np.flatnonzero(bad & (power < 0.0) & moving)
+        # Charging at rest (series charging) too, where the strategy has the candidates.
+        at_rest = (steps.speed_m_per_s <= 0.0) & (rescale is not None)
+        charging = np.flatnonzero(bad & (power < 0.0) & (moving | at_rest))
         repair = rescale
         if repair is None and (traction.size or charging.size):
             # A strategy without candidates (rule-based): the least-deficit, least-fuel
@@ -149,8 +151,13 @@ def enforce_battery_limits(
     return points, _PASSES
 
 
-def candidate_rescale(sets: list[CandidateSet], choices: list[IntArray]) -> Repair:
-    """`Repair` of a strategy's chosen candidates, re-evaluated by their blocks."""
+def candidate_rescale(
+    sets: list[CandidateSet], choices: list[IntArray], keep_engine: bool = False
+) -> Repair:
+    """`Repair` of a strategy's chosen candidates, re-evaluated by their blocks. With
+    `keep_engine` (minimum engine times, `hevsize.evaluator.dwell`), a step over the
+    charge limit takes a candidate with the chosen one's engine state where one is within
+    the limit, so the repair does not undo the hold."""
 
     def rescale(rows: IntArray, scale: FloatArray) -> OperatingPoints:
         parts = []
@@ -177,7 +184,7 @@ def candidate_rescale(sets: list[CandidateSet], choices: list[IntArray]) -> Repa
 
     def within_charge(rows: IntArray, limit_w: FloatArray) -> OperatingPoints:
         parts = []
-        for c in sets:
+        for c, chosen in zip(sets, choices, strict=True):
             if not c.index.size:
                 continue
             pos = np.minimum(np.searchsorted(c.index, rows), c.index.size - 1)
@@ -188,6 +195,10 @@ def candidate_rescale(sets: list[CandidateSet], choices: list[IntArray]) -> Repa
             power = c.points["battery_power_w"][local]
             ok = c.points["feasible"][local] | (power < 0.0)
             ok &= power >= limit_w[inside, np.newaxis]
+            if keep_engine:
+                engine = np.asarray(c.points["engine_on"])[local]
+                same = ok & (engine == engine[np.arange(local.size), chosen[local], np.newaxis])
+                ok = np.where(np.any(same, axis=1)[:, np.newaxis], same, ok)
             # Charge as close to the limit as allowed (the charge balance the strategy chose
             # changes least), deficits penalised as in the strategy's cost.
             cost = (power - limit_w[inside, np.newaxis]) + c.penalty_w[local]

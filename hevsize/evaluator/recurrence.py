@@ -11,13 +11,16 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hevsize.components.battery import AH_TO_C, BatteryPack
 from hevsize.evaluator.points import DEFICIT_THRESHOLD_W, EngineOnReason
+
+if TYPE_CHECKING:
+    from hevsize.evaluator.dwell import EngineHold
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -96,12 +99,21 @@ def adaptive_ecms_loop(
     soc0: float,
     soc_target: float,
     capacity_c: float,
-) -> list[IntArray]:
+    hold: EngineHold | None = None,
+    ev_ok: NDArray[np.bool_] | None = None,
+) -> tuple[list[IntArray], IntArray]:
     """Adaptive ECMS: ``s = s0 + Kp e + Ki ∫ e dt`` with ``e = SOC_target - SOC``.
 
     Per step, the argmin over that step's candidates (vectorised over the candidates); the
     SOC estimate in the loop uses the reference-SOC charge of the choice (the reported SOC
     comes from the exact trace afterwards). Onori, Serrao & Rizzoni 2016, sec. 5.4.
+
+    With `hold` (`hevsize.evaluator.dwell.EngineHold`) the minimum engine times act as a
+    controller's timers inside the loop, so the SOC feedback sees them: within the on-time
+    of a start the step's least-cost engine-on candidate is taken (where one is feasible),
+    within the off-time of a stop the least-cost engine-off one (where `ev_ok`, an
+    engine-off point meets the demand). Also returns, per step, the `EngineOnReason` of an
+    engine held on (``min_on_time``; 0 elsewhere).
     """
     where_set = np.empty(n_steps, dtype=np.intp)
     where_row = np.empty(n_steps, dtype=np.intp)
@@ -109,18 +121,29 @@ def adaptive_ecms_loop(
         where_set[c.index] = k
         where_row[c.index] = np.arange(c.index.size)
     choices = [np.zeros(c.index.size, dtype=np.intp) for c in sets]
+    held = np.zeros(n_steps, dtype=np.intp)
     soc, integral = soc0, 0.0
+    on, timer = False, math.inf
     for t in range(n_steps):
         c, row = sets[where_set[t]], where_row[t]
         error = soc_target - soc
         s = s0 + gain_p * error + gain_i_per_s * integral
         cost = c.fuel_power_w[row] + s * c.battery.chemical_power_w[row] + c.penalty_w[row]
         pick = int(np.argmin(cost))
-        choices[where_set[t]][row] = pick
         dt = float(c.dt_s[row, 0])
+        if hold is not None and ev_ok is not None:
+            engine = hold.engine[where_set[t]][row]
+            if on and not engine[pick] and timer < hold.min_on_s and hold.can[t]:
+                pick = int(np.argmin(np.where(engine, cost, np.inf)))
+                held[t] = EngineOnReason.min_on_time
+            elif not on and engine[pick] and timer < hold.min_off_s and ev_ok[t]:
+                pick = int(np.argmin(np.where(engine, np.inf, cost)))
+            timer = dt if bool(engine[pick]) != on else timer + dt
+            on = bool(engine[pick])
+        choices[where_set[t]][row] = pick
         soc -= float(c.battery.charge_rate_a[row, pick]) * dt / capacity_c
         integral += error * dt
-    return choices
+    return choices, held
 
 
 @dataclass(frozen=True)

@@ -115,7 +115,7 @@ def _hybrid(
     n = steps.n_steps
     if params.adaptive_gain_p or params.adaptive_gain_i_per_s:
         s0 = 2.5 if params.equivalence_factor is None else params.equivalence_factor
-        choices = adaptive_ecms_loop(
+        choices, timed = adaptive_ecms_loop(
             sets,
             n,
             s0,
@@ -124,15 +124,15 @@ def _hybrid(
             soc0,
             soc_target,
             pt.vehicle.battery.capacity_ah * AH_TO_C,
+            hold,
+            ev_available(sets, n) if hold is not None else None,
         )
-        # Held steps choose their engine point at s0: the engine state is what is held.
-        choices, why = _held(hold, choices, np.full(n, s0))
         return EcmsOutcome(
             chosen_points(sets, choices, n),
             s0,
             {"adaptive": True},
-            candidate_rescale(sets, choices),
-            held=why,
+            candidate_rescale(sets, choices, hold is not None),
+            held=timed if hold is not None else None,
         )
     voc_ref_v = float(pt.vehicle.battery.voc_v(soc_target))
     if params.equivalence_factor is not None:
@@ -143,7 +143,7 @@ def _hybrid(
             chosen_points(sets, k, n),
             params.equivalence_factor,
             {},
-            candidate_rescale(sets, k),
+            candidate_rescale(sets, k, hold is not None),
             fuel_per_charge_j_per_c=marginal,
             held=why,
         )
@@ -158,7 +158,7 @@ def _hybrid(
         diagnostics["cd_end_time_s"] = float(steps.time_s[below[0]]) if below.size else None
         if not below.size:
             points = chosen_points(sets, depleting, n)
-            rescale = candidate_rescale(sets, depleting)
+            rescale = candidate_rescale(sets, depleting, hold is not None)
             return EcmsOutcome(points, params.cd_equivalence_factor, diagnostics, rescale, held=why)
         window = (np.arange(n) >= below[0]).astype(float)
     outcome = _charge_sustaining(
@@ -203,12 +203,14 @@ def _charge_sustaining(
             * 1e-3
             * (pt.vehicle.fuel.lhv_j_per_kg)
         )
-        if abs(actual) * pack.nominal_voltage_v <= params.nec_tolerance_frac * fuel_j:
+        sustained = abs(actual) * pack.nominal_voltage_v <= params.nec_tolerance_frac * fuel_j
+        if sustained:
             break
         target = net_charge_c(sets, choices, window) - actual
     diagnostics.update(
         iterations=iterations,
-        converged=root.converged,
+        # J1711's criterion on the actual trace (the search's own is on the reference SOC)
+        converged=sustained,
         reference_charge_c=net_charge_c(sets, choices, window),
         actual_charge_c=delta_charge_c(pt, tr),
         window_guard=False,
@@ -216,7 +218,7 @@ def _charge_sustaining(
     inside = tr.soc_frac.min() >= pack.soc_min_frac and tr.soc_frac.max() <= pack.soc_max_frac
     if not inside and params.window_guard_gain_p > 0.0 and not np.any(window == 0):
         soc_target = pack.mid_window_soc_frac
-        choices = adaptive_ecms_loop(
+        choices, timed = adaptive_ecms_loop(
             sets,
             n,
             root.equivalence_factor,
@@ -225,8 +227,10 @@ def _charge_sustaining(
             soc0,
             soc_target,
             pack.capacity_ah * AH_TO_C,
+            hold,
+            ev_available(sets, n) if hold is not None else None,
         )
-        choices, why = _held(hold, choices, np.full(n, root.equivalence_factor))
+        why = timed if hold is not None else None
         diagnostics["window_guard"] = True
         # The guard's adaptive law is not a root search: recheck the NEC it leaves.
         points = chosen_cost_fields(sets, choices, n)
@@ -243,7 +247,7 @@ def _charge_sustaining(
         chosen_points(sets, choices, n),
         root.equivalence_factor,
         diagnostics,
-        candidate_rescale(sets, choices),
+        candidate_rescale(sets, choices, hold is not None),
         (power, tr),
         held=why,
     )
