@@ -47,6 +47,24 @@ def test_a_start_is_timed_once() -> None:
     assert not by_off.any()
 
 
+def test_a_start_keeps_its_timer_through_a_step_it_cannot_hold() -> None:
+    # The engine cannot be held at step 3, but it runs there anyway (raw on): the 5 s
+    # from the start at 0 go on past it, as they would without the start at 0 (times
+    # 0..9, minimum on 5 s). Holding twice changes nothing.
+    start = np.arange(10, dtype=float)
+    can = ~pattern("...#......")
+    by_on, _ = hold_engine(pattern("#..#......"), start, 5.0, 0.0, can)
+    assert (pattern("#..#......") | by_on).tolist() == pattern("#####.....").tolist()
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        on, can = rng.random(30) < 0.3, rng.random(30) < 0.9
+        t = np.cumsum(rng.uniform(0.5, 2.0, 30))
+        a, b = hold_engine(on, t, 4.0, 3.0, can)
+        once = on | a | b
+        a2, b2 = hold_engine(once, t, 4.0, 3.0, can)
+        assert not a2.any() and not b2.any()
+
+
 def test_a_hold_ends_where_the_engine_cannot_run() -> None:
     # No feasible engine-on candidate at step 2: the 4 s hold after the start at 0 ends
     # there (no second start is made by holding past it), and a stop containing such a

@@ -19,8 +19,9 @@ step's ``s`` (at rest and when braking, the engine idling decoupled); a step wit
 feasible engine-on candidate ends a hold. The rule only ever adds engine-on steps, so it
 never takes away an engine the demand needs. A cycle's first start and its last stop are
 free (the engine is off before the cycle and may stop at its end). Adaptive ECMS applies
-the same times as timers inside its loop
-(`hevsize.evaluator.recurrence.adaptive_ecms_loop`).
+the times as a controller's timers inside its loop instead, causally
+(`hevsize.evaluator.recurrence.adaptive_ecms_loop`): on-time as here, but a stop shorter
+than the off-time is kept off (where an engine-off point meets the demand), not bridged.
 """
 
 from __future__ import annotations
@@ -78,14 +79,15 @@ def hold_engine(
     times = start_time_s.tolist()
     by_on, by_off = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
     end = -1  # the first step after the current (held) run; -1 before the first start
+    timed = 0.0  # the time of the current run's start
     for first, stop in zip(starts, stops, strict=True):
         near = end >= 0 and (first <= end or times[first] - times[end] < min_off_s)
         if near and _next_blocked(blocked, end, n) >= first:
             by_off[end:first] = True  # bridged (empty when the run starts inside the hold)
-            end = max(end, stop)
-            continue
-        held = bisect.bisect_left(times, times[first] + min_on_s)
-        end = max(stop, min(held, _next_blocked(blocked, stop, n)))
+        else:
+            timed = times[first]
+        held = bisect.bisect_left(times, timed + min_on_s)
+        end = max(end, stop, min(held, _next_blocked(blocked, stop, n)))
         by_on[stop:end] = True
     return by_on & ~on, by_off & ~on & ~by_on
 

@@ -62,7 +62,7 @@ class EcmsParams:
         0 and 0, is the instantaneous ECMS of the literature, free to start the engine at
         any step: the near-optimal benchmark, and the run the zero-NEC fuel correction is
         validated on. The rule-based strategy's 5 s and 3 s give drivability-constrained
-        figures (measured: 0.2-3.2 % more fuel, 20-70 % fewer starts; docs/evaluator.md).
+        figures (measured: 0.2-3.2 % more fuel, 19-71 % fewer starts; docs/evaluator.md).
     grid
         The sampled continuous choices (`CandidateGrid`).
     """
@@ -265,9 +265,9 @@ def _split_bracket(
 ) -> tuple[FloatArray, list[IntArray], IntArray | None]:
     """``s`` per step switching once from `lo` to `hi` where the net charge is closest
     to the target: resolves the jump of the piecewise-constant ΔQ(s) when many steps are
-    indifferent at the same ``s`` (repeated cycle segments). Also the choices (joined at
-    the switch; with the cache's hold, held again to mend the seam) and their hold
-    reasons."""
+    indifferent at the same ``s`` (repeated cycle segments). Also the choices, joined at
+    the switch (with the cache's hold: the plain choices joined, then held, so the split
+    point is chosen on the held charges of either side), and their hold reasons."""
     n = window.size
     c_lo, c_hi = cache.get(lo), cache.get(hi)
     q_lo = step_charge_c(sets, c_lo, n, window)
@@ -277,14 +277,15 @@ def _split_bracket(
     k = int(np.argmin(np.abs(prefix + suffix - target_c)))
     early = np.arange(n) < k
     s_steps = np.where(early, per_step(lo), per_step(hi))
-    choices = [np.where(early[c.index], a, b) for c, a, b in zip(sets, c_lo, c_hi, strict=True)]
     if cache.hold is None:
-        return s_steps, choices, None
-    # Both sides already hold the engine: holding the join again only mends the seam.
-    held, why = cache.hold.apply(choices, s_steps)
-    lo_why, hi_why = cache.with_reasons(lo)[1], cache.with_reasons(hi)[1]
-    assert lo_why is not None and hi_why is not None
-    return s_steps, held, np.where(why != 0, why, np.where(early, lo_why, hi_why))
+        joined = [np.where(early[c.index], a, b) for c, a, b in zip(sets, c_lo, c_hi, strict=True)]
+        return s_steps, joined, None
+    # One hold over the joined plain choices (holding held ones again would carry a hold
+    # across the seam whose start lies on the other side).
+    lo_raw, hi_raw = cache.unheld(lo), cache.unheld(hi)
+    joined = [np.where(early[c.index], a, b) for c, a, b in zip(sets, lo_raw, hi_raw, strict=True)]
+    held, why = cache.hold.apply(joined, s_steps)
+    return s_steps, held, why
 
 
 def solve_charge_sustaining(

@@ -194,7 +194,7 @@ def candidate_rescale(
             local = pos[inside]
             power = c.points["battery_power_w"][local]
             ok = c.points["feasible"][local] | (power < 0.0)
-            ok &= power >= limit_w[inside, np.newaxis]
+            ok &= (power >= limit_w[inside, np.newaxis]) & (c.penalty_w[local] < 1e11)
             if keep_engine:
                 engine = np.asarray(c.points["engine_on"])[local]
                 same = ok & (engine == engine[np.arange(local.size), chosen[local], np.newaxis])
@@ -202,7 +202,7 @@ def candidate_rescale(
             # Charge as close to the limit as allowed (the charge balance the strategy chose
             # changes least), deficits penalised as in the strategy's cost.
             cost = (power - limit_w[inside, np.newaxis]) + c.penalty_w[local]
-            k = np.argmin(np.where(ok & (c.penalty_w[local] < 1e11), cost, np.inf), axis=1)
+            k = np.argmin(np.where(ok, cost, np.inf), axis=1)
             parts.append((inside, c.points.take(k, rows=local)))
         return scatter_points((rows.size,), parts)
 
