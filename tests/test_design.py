@@ -136,6 +136,10 @@ def test_a_budget_is_judged_on_the_figure_the_report_shows(tmp_path: Path) -> No
     assert reported > 2.0  # the budget is missed, as the verdict says
 
 
+#: The last --cycles given wins: one cycle where the test is about the energy management.
+UDDS = ("--cycles", "udds")
+
+
 def _cycles_csv(out: Path):  # type: ignore[no-untyped-def]
     import pandas as pd
 
@@ -151,20 +155,20 @@ def test_the_energy_management_of_the_targets_file_runs_every_cycle(tmp_path: Pa
     rules = tmp_path / "rules.yaml"
     rules.write_text(text + "design: {strategy: rule_based}\n", "utf-8")
     for spec, out in ((SPECS / "targets_p2_hybrid_sedan.yaml", "free"), (held, "held")):
-        code, _, stderr = _design(spec, tmp_path / out)
+        code, _, stderr = _design(spec, tmp_path / out, *UDDS)
         assert code == 0, stderr
     free, hold = _cycles_csv(tmp_path / "free"), _cycles_csv(tmp_path / "held")
     assert set(free["strategy"]) == {"ecms"}
     assert set(hold["strategy"]) == {"ecms, engine on >= 5 s, off >= 3 s"}
     assert all(hold["engine starts [-]"] < free["engine starts [-]"])
-    assert _design(rules, tmp_path / "rules")[0] in (0, 1)
+    assert _design(rules, tmp_path / "rules", *UDDS)[0] in (0, 1)
     assert set(_cycles_csv(tmp_path / "rules")["strategy"]) == {
         "rule_based, engine on >= 5 s, off >= 3 s"
     }
-    _design(rules, tmp_path / "override", "--strategy", "ecms")
+    _design(rules, tmp_path / "override", "--strategy", "ecms", *UDDS)
     assert set(_cycles_csv(tmp_path / "override")["strategy"]) == {"ecms"}
     vehicle = SPECS / "vehicle_p2_p4_hybrid_suv.yaml"
-    assert _design(vehicle, tmp_path / "v", "--min-engine-on", "5")[0] == 0
+    assert _design(vehicle, tmp_path / "v", "--min-engine-on", "5", *UDDS)[0] == 0
     assert set(_cycles_csv(tmp_path / "v")["strategy"]) == {"ecms, engine on >= 5 s, off >= 0 s"}
 
 
