@@ -169,18 +169,22 @@ def evaluate_vehicle(
     spec_path: str | Path,
     *,
     cycle_names: list[str],
-    strategy: str = "ecms",
+    strategy: str | None = None,
     scheme: str = "midpoint",
     min_engine_on_s: float | None = None,
     min_engine_off_s: float | None = None,
 ) -> list[CycleResult]:
-    """Evaluate the vehicle of `spec_path` over each named cycle (minimum engine on/off
-    times [s]: None keeps the strategy's defaults)."""
+    """Evaluate the vehicle of `spec_path` over each named cycle. The strategy and its
+    minimum engine on/off-times [s]: as given, else the file's ``energy_management``."""
     from hevsize.evaluator import evaluate
     from hevsize.evaluator.strategies import configured
+    from hevsize.spec.vehicle import load_vehicle_spec
 
-    vehicle = load_vehicle(spec_path)
-    params = configured(strategy, min_engine_on_s, min_engine_off_s)
+    spec = load_vehicle_spec(spec_path)
+    vehicle = spec.build(str(spec_path))
+    params = configured(
+        *spec.energy_management.overridden(strategy, min_engine_on_s, min_engine_off_s)
+    )
     return [
         evaluate(vehicle, cycles.load_cycle(name), strategy=params, scheme=scheme)
         for name in cycle_names

@@ -345,9 +345,12 @@ def evaluate_command(
         list[str] | None,
         typer.Option("--cycle", "-c", help="Cycle name or CSV (repeatable; default udds, hwfet)."),
     ] = None,
-    strategy: Annotated[Strategy, typer.Option("--strategy", help="Energy management.")] = (
-        Strategy.ecms
-    ),
+    strategy: Annotated[
+        Strategy | None,
+        typer.Option(
+            "--strategy", help="Energy management (default: the file's energy_management)."
+        ),
+    ] = None,
     scheme: Annotated[Scheme, typer.Option("--scheme", help="Discretisation.")] = Scheme.midpoint,
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="Write summary and per-step CSVs here.")
@@ -363,7 +366,7 @@ def evaluate_command(
         typer.Option(
             "--min-engine-on",
             min=0.0,
-            help="Minimum engine on-time [s] (default: ECMS 0, rule-based 5).",
+            help="Minimum engine on-time [s] (default: the file's, else ECMS 0, rules 5).",
         ),
     ] = None,
     min_engine_off: Annotated[
@@ -371,7 +374,7 @@ def evaluate_command(
         typer.Option(
             "--min-engine-off",
             min=0.0,
-            help="Minimum engine off-time [s] (default: ECMS 0, rule-based 3).",
+            help="Minimum engine off-time [s] (default: the file's, else ECMS 0, rules 3).",
         ),
     ] = None,
 ) -> None:
@@ -382,7 +385,7 @@ def evaluate_command(
         results = api.evaluate_vehicle(
             spec,
             cycle_names=cycle or ["udds", "hwfet"],
-            strategy=strategy.evaluator_name,
+            strategy=None if strategy is None else strategy.evaluator_name,
             scheme=scheme.value,
             min_engine_on_s=min_engine_on,
             min_engine_off_s=min_engine_off,

@@ -36,7 +36,7 @@ from hevsize.sizing.targets import COMBINED_CYCLE, DesignTargets
 from hevsize.sizing.verify import MARGIN_TOL_FRAC, achieved_margin
 from hevsize.spec.common import building, read_yaml
 from hevsize.spec.targets import load_targets_file
-from hevsize.spec.vehicle import load_vehicle_file
+from hevsize.spec.vehicle import load_vehicle_spec
 
 #: The cycles of a design run unless the user chooses others.
 DEFAULT_CYCLES = ("udds", "hwfet", "wltc3b", "us06")
@@ -110,8 +110,8 @@ def run_design(
 
     `strategy` names the energy management of every cycle run, sizing included, and
     `min_engine_on_s` / `min_engine_off_s` its minimum engine times [s]; None takes the
-    targets file's (``design.strategy``, ``design.min_engine_on_s``, ...), else ECMS with
-    the strategy's own times.
+    targets file's (``design.strategy``, ``design.min_engine_on_s``, ...) or the vehicle
+    file's (``energy_management``), else ECMS with the strategy's own times.
     """
     say = progress or (lambda _message: None)
     if not cycle_names:
@@ -129,9 +129,12 @@ def run_design(
     }
     chosen: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
     if is_vehicle_file(targets_path):
-        vehicle = load_vehicle_file(targets_path)
+        spec = load_vehicle_spec(targets_path)
+        vehicle = spec.build(str(targets_path))
         name = vehicle.name
-        management = configured(strategy or "ecms", min_engine_on_s, min_engine_off_s)
+        management = configured(
+            *spec.energy_management.overridden(strategy, min_engine_on_s, min_engine_off_s)
+        )
     else:
         name, targets = load_design_targets(targets_path)
         options = dataclasses.replace(targets.options, **chosen)

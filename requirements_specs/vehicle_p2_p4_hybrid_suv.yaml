@@ -33,3 +33,6 @@ battery:
   soc_max_pct: 80
 aux: {electrical_w: 700}
 brakes: {max_rear_brake_pct: 40, regen_min_speed_kph: 5}
+# Energy management of evaluate/design (their --strategy, --min-engine-on/off override it).
+# ECMS is instantaneous by default; min_engine_on_s / min_engine_off_s [s] hold the engine.
+energy_management: {strategy: ecms}

@@ -246,6 +246,20 @@ def test_evaluate_holds_the_engine_on_request() -> None:
     assert bad.exit_code == 2
 
 
+def test_evaluate_takes_the_energy_management_of_the_vehicle_file(tmp_path: Path) -> None:
+    text = (SPECS / "vehicle_p2_p4_hybrid_suv.yaml").read_text(encoding="utf-8")
+    spec = tmp_path / "v.yaml"
+    spec.write_text(text + "energy_management: {strategy: rule_based, min_engine_on_s: 8}\n")
+    args = ["evaluate", str(spec), "-c", "us06", "--format", "json"]
+    row = json.loads(runner.invoke(app, args).stdout)[0]
+    assert row["strategy"] == "rule_based"
+    over = json.loads(runner.invoke(app, [*args, "--strategy", "ecms"]).stdout)[0]
+    assert over["strategy"] == "ecms" and over["engine_on_min_on_time_pct"] > 0.0
+    spec.write_text(text + "energy_management: {min_engine_off_s: -2}\n")
+    bad = runner.invoke(app, ["evaluate", str(spec)])
+    assert bad.exit_code == 2 and "energy_management.min_engine_off_s" in bad.stderr
+
+
 def test_evaluate_refuses_a_foreign_output_folder(tmp_path: Path) -> None:
     out = tmp_path / "mine"
     out.mkdir()

@@ -235,6 +235,34 @@ class AuxSpec(StrictModel):
         )
 
 
+class EnergyManagementSpec(StrictModel):
+    """Energy management of the vehicle's cycle runs (``hevsize evaluate``, ``design``;
+    their ``--strategy`` and ``--min-engine-on/off`` options override it)."""
+
+    strategy: Literal["ecms", "rule_based"] = "ecms"
+    min_engine_on_s: float | None = Field(
+        default=None,
+        ge=0,
+        lt=600,
+        description="Minimum engine on-time [s]; default: the strategy's (ECMS 0, rules 5).",
+    )
+    min_engine_off_s: float | None = Field(
+        default=None,
+        ge=0,
+        lt=600,
+        description="Minimum engine off-time [s]; default: the strategy's (ECMS 0, rules 3).",
+    )
+
+    def overridden(
+        self, strategy: str | None, min_engine_on_s: float | None, min_engine_off_s: float | None
+    ) -> tuple[str, float | None, float | None]:
+        """Strategy name and minimum engine times [s] with the command line's values where
+        given (None: this file's), for `hevsize.evaluator.strategies.configured`."""
+        on = self.min_engine_on_s if min_engine_on_s is None else min_engine_on_s
+        off = self.min_engine_off_s if min_engine_off_s is None else min_engine_off_s
+        return strategy or self.strategy, on, off
+
+
 class VehicleFile(StrictModel):
     """A fully specified vehicle (``hevsize evaluate``, ``hevsize performance``)."""
 
@@ -257,6 +285,7 @@ class VehicleFile(StrictModel):
     aux: AuxSpec = Field(default_factory=AuxSpec)
     brakes: BrakesSpec = Field(default_factory=BrakesSpec)
     charger_efficiency_pct: float = Field(default=88.0, gt=50, le=100)
+    energy_management: EnergyManagementSpec = Field(default_factory=EnergyManagementSpec)
 
     def build(self, source: str = "") -> Vehicle:
         """Build the core `Vehicle`; a core constructor's complaint names file and section.
@@ -341,4 +370,10 @@ def load_vehicle_file(path: str | Path) -> Vehicle:
 
     Problems are `InputError` lines naming the file and the field or section.
     """
-    return load_file(VehicleFile, path).build(str(path))
+    return load_vehicle_spec(path).build(str(path))
+
+
+def load_vehicle_spec(path: str | Path) -> VehicleFile:
+    """Read and validate a fully specified vehicle file (`VehicleFile.build` makes the
+    core `Vehicle`; its ``energy_management`` the strategy of its cycle runs)."""
+    return load_file(VehicleFile, path)
