@@ -28,7 +28,7 @@ from hevsize.cycles import shipped_cycle_names
 from hevsize.sizing import targets as core
 from hevsize.spec.common import StrictModel, load_file
 from hevsize.spec.glider import GliderSpec
-from hevsize.spec.vehicle import AuxSpec, shipped_map
+from hevsize.spec.vehicle import AuxSpec, EnergyManagementSpec, shipped_map
 from hevsize.vehicle import Architecture, Traction
 
 #: Architecture names of a targets file → (architecture, plug-in).
@@ -250,8 +250,9 @@ class SpecificMassSpec(StrictModel):
         )
 
 
-class DesignSpec(StrictModel):
-    """Design options with defaults (docs/sizing.md, 'Options')."""
+class DesignSpec(EnergyManagementSpec):
+    """Design options with defaults (docs/sizing.md, 'Options'); the energy management
+    (``strategy``, ``min_engine_on_s``, ``min_engine_off_s``) as in a vehicle file."""
 
     electric_power_pct: float | None = Field(default=None, ge=0, le=100)
     rear_machine_pct: float | None = Field(default=None, ge=0, le=100)
@@ -270,19 +271,6 @@ class DesignSpec(StrictModel):
     shift_time_s: float = Field(default=0.3, ge=0, lt=3)
     margins_pct: dict[str, float] = Field(default_factory=dict)
     specific_masses: SpecificMassSpec = Field(default_factory=SpecificMassSpec)
-    strategy: Literal["ecms", "rule_based"] = "ecms"
-    min_engine_on_s: float | None = Field(
-        default=None,
-        ge=0,
-        lt=600,
-        description="Minimum engine on-time [s]; default: the strategy's (ECMS 0, rules 5).",
-    )
-    min_engine_off_s: float | None = Field(
-        default=None,
-        ge=0,
-        lt=600,
-        description="Minimum engine off-time [s]; default: the strategy's (ECMS 0, rules 3).",
-    )
     fuel: Literal["gasoline_e0", "gasoline_e10", "e85", "diesel_ulsd", "b20"] = "gasoline_e10"
 
     @field_validator("engine_map")
