@@ -246,6 +246,7 @@ def _cycles(tables: ReportTables) -> str:
         "SOC end [%]",
         "ΔSOC [%]",
         "NEC [%]",
+        "ECMS s [-]",
         "fuel as run [L/100 km]",
         "engine on [%]",
         "engine starts [-]",

@@ -528,6 +528,8 @@ def _cycle_row(name: str, result: CycleResult, metrics: CycleMetrics | None) -> 
         "SOC end [%]": _pct(result.soc_final_frac),
         "ΔSOC [%]": _pct(result.delta_soc_frac),
         "NEC [%]": _pct(result.nec_frac),
+        # J of fuel per J of battery chemical energy the ECMS run traded at (NaN otherwise)
+        "ECMS s [-]": result.equivalence_factor,
         "engine on [%]": _pct(result.engine_on_frac),
         "engine starts [-]": result.engine_starts,
         **{
