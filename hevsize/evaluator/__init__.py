@@ -9,7 +9,7 @@ from hevsize.evaluator.audit import EnergyAudit
 from hevsize.evaluator.batch import evaluate_batch
 from hevsize.evaluator.candidates import CandidateGrid
 from hevsize.evaluator.ecms import EcmsParams
-from hevsize.evaluator.points import Mode
+from hevsize.evaluator.points import EngineOnReason, Mode
 from hevsize.evaluator.results import STEP_FIELDS, CycleResult, UnmetDemand, UnmetDemandError
 from hevsize.evaluator.rule_based import RuleBasedParams
 from hevsize.evaluator.run import evaluate
@@ -22,6 +22,7 @@ __all__ = [
     "CycleResult",
     "EcmsParams",
     "EnergyAudit",
+    "EngineOnReason",
     "Mode",
     "RuleBasedParams",
     "UnmetDemand",
