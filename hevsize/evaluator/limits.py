@@ -10,9 +10,10 @@ causal, so each pass only makes later steps more feasible):
 - traction steps over the discharge limit (when the strategy can re-evaluate its choice,
   `Repair`): the chosen candidate at a wheel force scaled down by bisection until the
   terminal power meets the limit; the force not delivered is a deficit (`unmet`);
-- traction steps over the charge limit (`Repair`): among the candidates charging no more
-  than the limit, the one charging closest to it (deficits penalised as in the strategies'
-  cost), so the charge balance the strategy chose changes least.
+- traction steps over the charge limit, and steps at rest (series charging) where the
+  strategy has candidates (`Repair`): among the candidates charging no more than the
+  limit, the one charging closest to it (deficits penalised as in the strategies' cost),
+  so the charge balance the strategy chose changes least.
 """
 
 from __future__ import annotations
