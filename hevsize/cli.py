@@ -472,7 +472,7 @@ def design_command(
         Strategy | None,
         typer.Option(
             "--strategy",
-            help="Energy management (default: the targets' design.strategy, else ecms).",
+            help="Energy management (default: the file's, else ecms).",
         ),
     ] = None,
     min_engine_on: Annotated[

@@ -58,8 +58,8 @@ class EcmsParams:
         as adaptive ECMS from the found ``s`` with this proportional gain [-]
         (0 = no guard; the result then reports ``soc_in_window = False``).
     min_engine_on_s, min_engine_off_s
-        Minimum engine on- and off-times [s] (`hevsize.evaluator.dwell`). The default,
-        0 and 0, is the instantaneous ECMS of the literature, free to start the engine at
+        Minimum engine on- and off-times [s], default 0 (`hevsize.evaluator.dwell`).
+        0 and 0 is the instantaneous ECMS of the literature, free to start the engine at
         any step: the near-optimal benchmark, and the run the zero-NEC fuel correction is
         validated on. The rule-based strategy's 5 s and 3 s give drivability-constrained
         figures (measured: 0.2-3.2 % more fuel, 19-71 % fewer starts; docs/evaluator.md).

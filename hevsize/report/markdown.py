@@ -278,9 +278,10 @@ def _why_engine_runs(frame: pd.DataFrame, columns: list[str]) -> str:
         "\nWhy the engine runs, in % of the cycle time (the shares add up to *engine on*): "
         "*demand*, no engine-off point meets the wheel demand within the machines' and "
         "battery's limits; *charging*, the engine charges the battery; *least cost*, ECMS "
-        "found the engine point cheaper than an available engine-off point; the "
-        "*threshold*, *low SOC* and *min on time* reasons are the rule-based strategy's "
-        "rules; *no stop start*, a vehicle without a battery idles its engine.\n\n"
+        "found the engine point cheaper than an available engine-off point; the *power "
+        "threshold*, *speed threshold* and *low SOC* reasons are the rule-based strategy's "
+        "rules; *min on time* and *min off time*, a minimum engine on- or off-time held the "
+        "engine on; *no stop start*, a vehicle without a battery idles its engine.\n\n"
         + markdown_table(frame, ["cycle", *columns])
     )
 

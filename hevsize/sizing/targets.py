@@ -160,8 +160,8 @@ class DesignOptions:
     strategy
         Energy management of the cycle evaluations (``"ecms"`` or ``"rule_based"``).
     min_engine_on_s, min_engine_off_s
-        Minimum engine on- and off-times of that strategy [s]; None keeps its own
-        (ECMS 0 and 0, rule-based 5 and 3; `hevsize.evaluator.dwell`).
+        Minimum engine on- and off-times of that strategy [s] (None: its own).
+        ECMS's are 0 and 0, the rule-based strategy's 5 and 3 (`hevsize.evaluator.dwell`).
     refine_max_passes
         Passes of the refinement over the component sizes.
     """
