@@ -89,6 +89,15 @@ def main() -> None:
             float("nan"),
         )
     )
+    # Not an issue case: the optional minimum engine on/off-times (hevsize.evaluator.dwell).
+    held = EcmsParams(min_engine_on_s=5.0, min_engine_off_s=3.0)
+    rows.append(
+        (
+            "(2) with minimum engine times 5 s on / 3 s off",
+            median_s(lambda: evaluate(hybrid, udds, strategy=held), args.runs),
+            float("nan"),
+        )
+    )
     print(f"{'case':<64} {'median [ms]':>12} {'budget [ms]':>12}")
     for name, seconds, budget in rows:
         print(f"{name:<64} {seconds * 1e3:>12.2f} {budget * 1e3:>12.1f}")
