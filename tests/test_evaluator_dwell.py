@@ -130,15 +130,28 @@ def test_held_ecms_keeps_every_run_and_stop_long_enough(arch: str, cycle: str) -
     assert np.any(why == Why.min_on_time)
 
 
-def test_default_is_the_instantaneous_ecms() -> None:
+def test_default_is_the_instantaneous_ecms_and_idling_candidates_come_last() -> None:
+    """No hold by default; under a hold the standstill and braking groups gain one idling
+    candidate each, after the others, which keep their indices and values (so the plain
+    argmin picks the same ones: ties resolve to the first)."""
+    from hevsize.evaluator.candidates import candidate_sets
+    from hevsize.evaluator.paths import Powertrain, cycle_steps
+
+    assert not EcmsParams().holds_engine and HOLD.holds_engine
     free = evaluate(vehicle("p2_p4"), load_cycle("udds"))
-    zero = evaluate(
-        vehicle("p2_p4"),
-        load_cycle("udds"),
-        strategy=EcmsParams(min_engine_on_s=0.0, min_engine_off_s=0.0),
-    )
-    assert free.fuel_mass_kg == zero.fuel_mass_kg
     assert not np.any(np.isin(free.steps["engine_on_reason"], [Why.min_on_time, Why.min_off_time]))
+    v = vehicle("p2_p4")
+    pt, steps = Powertrain(v), cycle_steps(v, load_cycle("udds"), "midpoint")
+    plain = candidate_sets(pt, steps, EcmsParams().grid, 0.55)
+    idle = candidate_sets(pt, steps, EcmsParams().grid, 0.55, idle_candidates=True)
+    pairs = list(zip(plain, idle, strict=True))
+    added = [b.fuel_power_w.shape[1] - a.fuel_power_w.shape[1] for a, b in pairs]
+    assert added == [0, 1, 1]  # traction, standstill, braking
+    for a, b in pairs:
+        width = a.fuel_power_w.shape[1]
+        np.testing.assert_array_equal(b.fuel_power_w[:, :width], a.fuel_power_w)
+        np.testing.assert_array_equal(b.penalty_w[:, :width], a.penalty_w)
+        assert np.all(np.asarray(b.points["engine_on"])[:, width:])
 
 
 def test_negative_times_are_rejected() -> None:
