@@ -155,3 +155,20 @@ def test_a_cruise_above_the_ev_speed_limit_is_labelled_speed() -> None:
     np.testing.assert_allclose(r.steps["wheel_power_w"][cruise], expected_w, rtol=1e-9)
     assert np.all(reasons(r)[cruise] == Why.speed_threshold)
     assert np.all(reasons(r)[r.steps["time_s"] > 120.0] == Why.off)
+
+
+def test_a_small_pack_is_held_to_its_limits_and_labelled_consistently() -> None:
+    """The series test car with one string of cells (7 Ah, charge limit ~22 kW): the
+    rule-based strategy's series charging at rest (28.6 kW) is repaired to the charge
+    limit (26 steps over it on US06 before), and where the battery limits at the actual
+    SOC turn the engine on after the rules chose EV, the label is ``demand``."""
+    from dataclasses import replace
+
+    from evaluator_vehicles import hybrid_pack
+
+    small = replace(vehicle("series"), battery=hybrid_pack(0.3e6, 300.0))
+    for name in ("us06", "wltc3b"):
+        r = evaluate(small, load_cycle(name), strategy="rule_based")
+        assert r.battery_limit_steps == 0
+        assert r.audit.relative_residual <= 1e-9
+        np.testing.assert_array_equal(reasons(r) != Why.off, np.asarray(r.steps["engine_on"]))

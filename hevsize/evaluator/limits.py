@@ -10,10 +10,11 @@ causal, so each pass only makes later steps more feasible):
 - traction steps over the discharge limit (when the strategy can re-evaluate its choice,
   `Repair`): the chosen candidate at a wheel force scaled down by bisection until the
   terminal power meets the limit; the force not delivered is a deficit (`unmet`);
-- traction steps over the charge limit, and steps at rest (series charging) where the
-  strategy has candidates (`Repair`): among the candidates charging no more than the
-  limit, the one charging closest to it (deficits penalised as in the strategies' cost),
-  so the charge balance the strategy chose changes least.
+- traction steps over the charge limit, and steps at rest (series charging) over it
+  (`Repair`; for a strategy without candidates, the standstill candidates): among the
+  candidates charging no more than the limit, the one charging closest to it (deficits
+  penalised as in the strategies' cost), so the charge balance the strategy chose
+  changes least.
 """
 
 from __future__ import annotations
@@ -29,8 +30,10 @@ from hevsize.evaluator.battery_path import BatteryTrace, ReferenceBattery
 from hevsize.evaluator.braking import braking_block
 from hevsize.evaluator.candidates import (
     DEFICIT_PENALTY,
+    INFEASIBLE_COST_W,
     CandidateGrid,
     CandidateSet,
+    standstill_blocks,
     traction_blocks,
 )
 from hevsize.evaluator.paths import FloatArray, Powertrain, Steps
@@ -126,9 +129,16 @@ def enforce_battery_limits(
             changed = True
         moving = (steps.force_n > 0.0) & (steps.speed_m_per_s > 0.0)
         traction = np.flatnonzero(bad & (power > 0.0) & moving)
-        # Charging at rest (series charging) too, where the strategy has the candidates.
-        at_rest = (steps.speed_m_per_s <= 0.0) & (rescale is not None)
-        charging = np.flatnonzero(bad & (power < 0.0) & (moving | at_rest))
+        # Charging at rest (series charging) too: among the strategy's own candidates, or
+        # (rule-based) the standstill candidates.
+        at_rest = bad & (power < 0.0) & (steps.speed_m_per_s <= 0.0)
+        charging = np.flatnonzero(bad & (power < 0.0) & moving | (at_rest & (rescale is not None)))
+        resting = np.flatnonzero(at_rest) if rescale is None else np.zeros(0, np.intp)
+        if resting.size:
+            limit = pack.max_charge_power_w(soc[resting]) - start_w[resting]
+            new = _fresh_standstill(pt, steps, resting).within_charge(resting, limit)
+            points = _replace_rows(points, resting, new)
+            changed = True
         repair = rescale
         if repair is None and (traction.size or charging.size):
             # A strategy without candidates (rule-based): the least-deficit, least-fuel
@@ -208,6 +218,20 @@ def candidate_rescale(
         return scatter_points((rows.size,), parts)
 
     return Repair(rescale, within_charge)
+
+
+def _fresh_standstill(pt: Powertrain, steps: Steps, rows: IntArray) -> Repair:
+    """`Repair` over the standstill candidates of steps `rows` (engine off, series
+    charging points): for a strategy without candidates of its own (rule-based)."""
+    s = steps.subset(rows, column=False)
+    found = BlockCandidates.build(pt, s, standstill_blocks(pt))
+    fuel_w = found["fuel_rate_g_per_s"] * 1e-3 * pt.vehicle.fuel.lhv_j_per_kg
+    zero = np.zeros_like(fuel_w)
+    penalty = np.where(found["feasible"], 0.0, INFEASIBLE_COST_W)
+    c = CandidateSet(
+        rows, found, fuel_w, ReferenceBattery(zero, zero, found["feasible"]), penalty, s.dt_s
+    )
+    return candidate_rescale([c], [np.zeros(rows.size, np.intp)])
 
 
 def _fresh_candidates(

@@ -76,7 +76,11 @@ def final_reasons(
     if not has_battery:
         return np.where(on, EngineOnReason.no_stop_start, EngineOnReason.off).astype(np.intp)
     if rules is not None:
-        return np.where(on, np.asarray(rules, dtype=np.intp), EngineOnReason.off)
+        # The rules had the engine off where the battery limits at the actual SOC then
+        # turned it on (`limits`: the EV point drew more than the pack could give).
+        labels = np.asarray(rules, dtype=np.intp)
+        labels = np.where(labels == EngineOnReason.off, EngineOnReason.demand, labels)
+        return np.where(on, labels, EngineOnReason.off)
     if ev_ok is None:
         raise ValueError("a hybrid's reasons need the rules' labels or the EV availability")
     reason = ecms_reasons(on, battery_power_w, ev_ok)
