@@ -11,14 +11,27 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import Any, Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
 #: A deficit below this power [W] is rounding, not an unmet demand.
 DEFICIT_THRESHOLD_W: float = 1.0
+
+
+class _Named(Protocol):
+    def __getitem__(self, name: str) -> Any: ...
+
+
+def meets_demand(points: _Named, speed_m_per_s: ArrayLike) -> NDArray[np.bool_]:
+    """Feasible and delivering the demand: a deficit of at most `DEFICIT_THRESHOLD_W`
+    (`points`: operating points or candidates, with ``feasible`` and ``deficit_force_n``;
+    `speed_m_per_s` broadcasting against them)."""
+    ok = np.asarray(points["deficit_force_n"]) * speed_m_per_s <= DEFICIT_THRESHOLD_W
+    return np.asarray(points["feasible"]) & ok
 
 
 class Mode(IntEnum):

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hevsize.evaluator.candidates import CandidateSet
-from hevsize.evaluator.points import DEFICIT_THRESHOLD_W, EngineOnReason
+from hevsize.evaluator.points import EngineOnReason, meets_demand
 
 IntArray = NDArray[np.intp]
 BoolArray = NDArray[np.bool_]
@@ -34,13 +34,11 @@ BoolArray = NDArray[np.bool_]
 
 def ev_available(sets: list[CandidateSet], n_steps: int) -> BoolArray:
     """Per step: some engine-off candidate is feasible (components and battery at the
-    reference SOC) and meets the demand (deficit at most `DEFICIT_THRESHOLD_W`)."""
+    reference SOC) and meets the demand (`points.meets_demand`)."""
     out = np.zeros(n_steps, dtype=bool)
     for c in sets:
-        speed = c.points.steps.speed_m_per_s[:, np.newaxis]
-        meets = np.asarray(c.points["deficit_force_n"]) * speed <= DEFICIT_THRESHOLD_W
-        off = ~np.asarray(c.points["engine_on"]) & np.asarray(c.points["feasible"]) & meets
-        out[c.index] = off.any(axis=1)
+        meets = meets_demand(c.points, c.points.steps.speed_m_per_s[:, np.newaxis])
+        out[c.index] = np.any(~np.asarray(c.points["engine_on"]) & meets, axis=1)
     return out
 
 

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hevsize.components.battery import AH_TO_C, BatteryPack
-from hevsize.evaluator.points import DEFICIT_THRESHOLD_W, EngineOnReason
+from hevsize.evaluator.points import EngineOnReason, meets_demand
 
 if TYPE_CHECKING:
     from hevsize.evaluator.dwell import EngineHold
@@ -178,7 +178,7 @@ class RuleInputs:
         """Collect the inputs of one design from its options (see `rule_based`)."""
         speed = steps.speed_m_per_s
         ev = options[0]
-        ev_ok = np.asarray(ev["feasible"]) & (ev["deficit_force_n"] * speed <= DEFICIT_THRESHOLD_W)
+        ev_ok = meets_demand(ev, speed)
         moving = speed > 0.0
         return cls(
             power_w=np.stack([o["battery_power_w"] for o in options], axis=-1)[np.newaxis],

@@ -40,7 +40,7 @@ from hevsize.evaluator.candidates import (
 )
 from hevsize.evaluator.limits import enforce_battery_limits
 from hevsize.evaluator.paths import Powertrain, Steps, gearbox_input
-from hevsize.evaluator.points import DEFICIT_THRESHOLD_W, OperatingPoints, scatter_points
+from hevsize.evaluator.points import OperatingPoints, meets_demand, scatter_points
 from hevsize.evaluator.recurrence import PackTable, RuleInputs, rule_recurrence
 from hevsize.units import KPH_TO_M_PER_S
 from hevsize.vehicle import Architecture
@@ -99,15 +99,9 @@ class RuleBasedParams:
             raise ValueError("the charge latch needs off > on (hysteresis)")
 
 
-def _meets_demand(points: OperatingPoints, speed: np.ndarray) -> NDArray[np.bool_]:
-    """Feasible and delivering the demand (a deficit of at most `DEFICIT_THRESHOLD_W`)."""
-    ok = points["deficit_force_n"] * speed <= DEFICIT_THRESHOLD_W
-    return np.asarray(points["feasible"]) & ok
-
-
 def _best(points: OperatingPoints, speed: np.ndarray, prefer_first: bool) -> IntArray:
     """Per step: the first feasible column meeting the demand, else the least costly."""
-    ok = _meets_demand(points, speed)
+    ok = meets_demand(points, speed)
     cost = (
         points["battery_power_w"]
         + np.where(ok, 0.0, INFEASIBLE_COST_W)
@@ -142,7 +136,7 @@ def _ev_option(pt: Powertrain, s: Steps) -> OperatingPoints:
         points = ev_block(pt, s, shares, gears_of)
         return points.take(_best(points, s.speed_m_per_s, True))
     rear_alone = ev_block(pt, s, shares[:1], gears_of[:1])
-    rest = np.flatnonzero(~_meets_demand(rear_alone, s.speed_m_per_s)[:, 0])
+    rest = np.flatnonzero(~meets_demand(rear_alone, s.speed_m_per_s)[:, 0])
     chosen = rear_alone.take(np.zeros(n, np.intp))
     if not rest.size:
         return chosen
