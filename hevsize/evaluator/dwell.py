@@ -109,13 +109,21 @@ class EngineHold:
         Start time of every step of the cycle [s].
     min_on_s, min_off_s
         Minimum engine on- and off-times [s].
+    off_ok
+        Per step, some engine-off candidate meets the demand
+        (`hevsize.evaluator.reasons.ev_available`; the adaptive loop's off-timer).
     """
 
     def __init__(
-        self, sets: list[CandidateSet], start_time_s: FloatArray, min_on_s: float, min_off_s: float
+        self,
+        sets: list[CandidateSet],
+        start_time_s: FloatArray,
+        min_on_s: float,
+        min_off_s: float,
+        off_ok: BoolArray,
     ) -> None:
         self.sets, self.start_time_s = sets, start_time_s
-        self.min_on_s, self.min_off_s = min_on_s, min_off_s
+        self.min_on_s, self.min_off_s, self.off_ok = min_on_s, min_off_s, off_ok
         #: Per set, the engine state of every candidate, ``(k, C)``.
         self.engine = [np.array(np.asarray(c.points["engine_on"]), dtype=bool) for c in sets]
         #: Per step: some feasible candidate runs the engine (the hold is possible).

@@ -100,7 +100,6 @@ def adaptive_ecms_loop(
     soc_target: float,
     capacity_c: float,
     hold: EngineHold | None = None,
-    ev_ok: NDArray[np.bool_] | None = None,
 ) -> tuple[list[IntArray], IntArray]:
     """Adaptive ECMS: ``s = s0 + Kp e + Ki ∫ e dt`` with ``e = SOC_target - SOC``.
 
@@ -111,8 +110,8 @@ def adaptive_ecms_loop(
     With `hold` (`hevsize.evaluator.dwell.EngineHold`) the minimum engine times act as a
     controller's timers inside the loop, so the SOC feedback sees them: within the on-time
     of a start the step's least-cost engine-on candidate is taken (where one is feasible),
-    within the off-time of a stop the least-cost engine-off one (where `ev_ok`, an
-    engine-off point meets the demand). Also returns, per step, the `EngineOnReason` of an
+    within the off-time of a stop the least-cost engine-off one (where an engine-off point
+    meets the demand, `EngineHold.off_ok`). Also returns, per step, the `EngineOnReason` of an
     engine held on (``min_on_time``; 0 elsewhere).
     """
     where_set = np.empty(n_steps, dtype=np.intp)
@@ -131,12 +130,12 @@ def adaptive_ecms_loop(
         cost = c.fuel_power_w[row] + s * c.battery.chemical_power_w[row] + c.penalty_w[row]
         pick = int(np.argmin(cost))
         dt = float(c.dt_s[row, 0])
-        if hold is not None and ev_ok is not None:
+        if hold is not None:
             engine = hold.engine[where_set[t]][row]
             if on and not engine[pick] and timer < hold.min_on_s and hold.can[t]:
                 pick = int(np.argmin(np.where(engine, cost, np.inf)))
                 held[t] = EngineOnReason.min_on_time
-            elif not on and engine[pick] and timer < hold.min_off_s and ev_ok[t]:
+            elif not on and engine[pick] and timer < hold.min_off_s and hold.off_ok[t]:
                 pick = int(np.argmin(np.where(engine, np.inf, cost)))
             timer = dt if bool(engine[pick]) != on else timer + dt
             on = bool(engine[pick])

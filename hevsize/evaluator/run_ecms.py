@@ -80,15 +80,18 @@ def run_ecms(
         s = np.full(n, 1.0)
         k = choose(sets, s)
         return EcmsOutcome(chosen_points(sets, k, n), float("nan"), {}, candidate_rescale(sets, k))
+    ev_ok = ev_available(sets, n)
     hold = (
-        EngineHold(sets, steps.time_s - steps.dt_s, params.min_engine_on_s, params.min_engine_off_s)
+        EngineHold(
+            sets, steps.time_s - steps.dt_s, params.min_engine_on_s, params.min_engine_off_s, ev_ok
+        )
         if params.holds_engine
         else None
     )
     outcome = _hybrid(
         pt, steps, params, sets, hold, soc0, soc_target, charge_depleting, start_energy_j
     )
-    return replace(outcome, ev_available=ev_available(sets, n))
+    return replace(outcome, ev_available=ev_ok)
 
 
 def _held(
@@ -125,7 +128,6 @@ def _hybrid(
             soc_target,
             pt.vehicle.battery.capacity_ah * AH_TO_C,
             hold,
-            ev_available(sets, n) if hold is not None else None,
         )
         return EcmsOutcome(
             chosen_points(sets, choices, n),
@@ -228,7 +230,6 @@ def _charge_sustaining(
             soc_target,
             pack.capacity_ah * AH_TO_C,
             hold,
-            ev_available(sets, n) if hold is not None else None,
         )
         why = timed if hold is not None else None
         diagnostics["window_guard"] = True
