@@ -268,10 +268,8 @@ def candidate_sets(
         limit = _charge_limit(pt.vehicle.battery, soc_ref)
         s = steps.subset(braking, column=False)
         both = idle_candidates and not idle and pt.vehicle.engine is not None
-        brakes = (
-            braking_blocks(pt, s, limit, idle, True) if both else braking_blocks(pt, s, limit, idle)
-        )
-        points = BlockCandidates.single(pt, s, *brakes)
+        states = (idle, True) if both else (idle,)
+        points = BlockCandidates.single(pt, s, *braking_blocks(pt, s, limit, *states))
         sets.append(make_set(pt, braking, s, points, soc_ref))
     return sets
 

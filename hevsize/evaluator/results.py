@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
+from enum import IntEnum
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
@@ -200,18 +201,19 @@ class CycleResult:
     def engine_on_time_by_reason_s(self) -> dict[str, float]:
         """Engine-on time per `EngineOnReason` [s] (every reason but ``off``, zeros
         included); the values add up to ``engine_on_frac * duration_s``."""
-        totals = np.bincount(
-            self.steps["engine_on_reason"],
-            weights=self.steps["dt_s"],
-            minlength=len(EngineOnReason),
-        )
-        return {r.name: float(totals[r]) for r in EngineOnReason if r is not EngineOnReason.off}
+        times = self._time_by("engine_on_reason", EngineOnReason)
+        del times[EngineOnReason.off.name]
+        return times
 
     def time_by_mode_s(self) -> dict[str, float]:
         """Time per `Mode` [s], by name (zeros included); the values add up to
         `duration_s`."""
-        totals = np.bincount(self.steps["mode"], weights=self.steps["dt_s"], minlength=len(Mode))
-        return {m.name: float(totals[m]) for m in Mode}
+        return self._time_by("mode", Mode)
+
+    def _time_by(self, name: str, codes: type[IntEnum]) -> dict[str, float]:
+        """Time per code of the per-step array `name` [s], by code name (zeros included)."""
+        totals = np.bincount(self.steps[name], weights=self.steps["dt_s"], minlength=len(codes))
+        return {c.name: float(totals[c]) for c in codes}
 
     def to_dataframe(self) -> pd.DataFrame:
         """The per-step arrays as a pandas DataFrame (one row per step, `STEP_FIELDS`),
