@@ -7,8 +7,9 @@ Orchestration only (no equations): for each cycle,
   charger;
 - plug-in hybrids: the cycle repeated from full charge, each repetition starting at the SOC
   the previous one ended with, until a repetition reaches the charge-sustaining SOC (the
-  transitional cycle, SAE J1711 §3.x); then one charge-sustaining run; the results are
-  utility-factor weighted (SAE J2841) by `hevsize.metrics.plugin_metrics`.
+  transitional cycle of SAE J1711: the one in which the vehicle changes from charge-
+  depleting to charge-sustaining operation); then one charge-sustaining run; the results
+  are utility-factor weighted (SAE J2841) by `hevsize.metrics.plugin_metrics`.
 
 The fuel of a charge-sustaining run is corrected to zero net energy change
 (`reported_fuel_kg`).
@@ -39,7 +40,8 @@ from hevsize.vehicle import Architecture, Vehicle
 #: Largest number of charge-depleting repetitions before giving up [-]: 60 UDDS
 #: repetitions are 720 km, beyond any plug-in hybrid's electric range.
 MAX_CD_REPETITIONS = 60
-#: SOC margin above the CS SOC that still counts as "reached" [-].
+#: SOC margin above the CS SOC that still counts as "reached" [-] (the SOC-window check's
+#: order of magnitude; the CS SOC itself is reached exactly by the strategies' switch).
 CS_REACHED_TOLERANCE_FRAC = 1e-3
 #: The cycles of the city/highway combination.
 CITY_CYCLE, HIGHWAY_CYCLE = "udds", "hwfet"
@@ -162,8 +164,12 @@ def _cycle_energy(vehicle: Vehicle, name: str, strategy: str | StrategyParams) -
 
 
 def _reached_cs(vehicle: Vehicle, run: CycleResult) -> bool:
+    """The SOC of `run` came down to the CS SOC at some step: the repetition is the
+    transitional cycle. Its lowest SOC, not its last: once charge sustaining, the strategy
+    holds the SOC about the target within its NEC tolerance and may end a few tenths of a
+    per cent above it (a repetition that starts there would otherwise count as depleting)."""
     cs_soc = vehicle.cs_soc_frac
-    return cs_soc is not None and run.soc_final_frac <= cs_soc + CS_REACHED_TOLERANCE_FRAC
+    return cs_soc is not None and run.soc_min_frac <= cs_soc + CS_REACHED_TOLERANCE_FRAC
 
 
 def _charge_depleting_runs(

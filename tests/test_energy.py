@@ -1,5 +1,6 @@
 """The regulatory cycle evaluation per architecture: CS hybrids, BEVs, plug-in CD + CS runs."""
 
+from dataclasses import replace
 from functools import cache
 from itertools import pairwise
 from pathlib import Path
@@ -7,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from hevsize import api
-from hevsize.energy import EnergyEvaluation, evaluate_energy
+from hevsize.energy import CS_REACHED_TOLERANCE_FRAC, EnergyEvaluation, _reached_cs, evaluate_energy
 
 SPECS = Path(__file__).resolve().parents[1] / "requirements_specs"
 
@@ -37,6 +38,25 @@ def test_plugin_depletes_in_steps_to_the_cs_soc_then_sustains() -> None:
     cd_fuel = min(m.fuel_l_per_100km for m in udds.cd_metrics)
     assert cd_fuel < plugin.fuel_l_per_100km < udds.metrics.fuel_l_per_100km
     assert 0.0 < plugin.utility_factor_frac < 1.0
+
+
+def test_the_transitional_cycle_is_the_one_whose_soc_reaches_the_cs_soc() -> None:
+    # SAE J1711's transitional cycle is the repetition in which the vehicle changes from
+    # charge-depleting to charge-sustaining operation. Its end SOC is no test: held about
+    # the CS SOC, the SOC can end above it (a sized plug-in ended WLTC 3b at 0.196 against
+    # 0.185, after regenerating in the final deceleration), and a later repetition that
+    # starts there would be counted as depleting, inflating the CD range and the UF.
+    vehicle = api.load_vehicle(SPECS / "vehicle_p2_p4_phev_suv.yaml")
+    cs_soc = vehicle.cs_soc_frac
+    assert cs_soc is not None
+    for name in ("udds", "hwfet"):
+        runs = _energy("p2_p4_phev_suv").cycles[name].cd_results
+        assert all(r.soc_min_frac > cs_soc + CS_REACHED_TOLERANCE_FRAC for r in runs[:-1])
+        last = runs[-1]
+        assert last.soc_min_frac <= cs_soc + CS_REACHED_TOLERANCE_FRAC
+        assert last.diagnostics["cd_end_time_s"] is not None  # ECMS switched to CS in it
+        assert _reached_cs(vehicle, replace(last, soc_final_frac=cs_soc + 0.011))
+        assert not _reached_cs(vehicle, replace(last, soc_min_frac=cs_soc + 0.002))
 
 
 def test_bev_grid_energy_restores_the_chemical_energy_drawn() -> None:
