@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -29,6 +30,8 @@ EXIT_OK = 0
 EXIT_TARGET_UNMET = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
+#: The reader of stdout closed the pipe: 128 + SIGPIPE (13), as a shell reports it.
+EXIT_BROKEN_PIPE = 141
 
 app = typer.Typer(
     name="hevsize",
@@ -80,6 +83,12 @@ def _reporting_errors() -> Iterator[None]:
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except (typer.Exit, typer.Abort):
             raise
+        except BrokenPipeError:
+            # The reader went away (``hevsize ... | head``): not an error of ours. Point
+            # stdout at devnull so that the interpreter's final flush does not fail again
+            # (the recipe of the Python docs, "Note on SIGPIPE", module signal).
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            raise typer.Exit(EXIT_BROKEN_PIPE) from None
         except Exception as error:
             if _State.debug:
                 raise
@@ -450,10 +459,27 @@ def size_command(
 
     with _reporting_errors():
         sizing = api.size_targets(targets, refine=refine)
-        for title, rows in api.sizing_sections(sizing):
-            _render_rows(rows, fmt, title)
-        stdout.print(f"verdict: {sizing.verdict}. {sizing.message}", markup=False)
+        _render_sections(api.sizing_sections(sizing), fmt, sizing.verdict, sizing.message)
     _exit_for_verdict(sizing.met)
+
+
+def _render_sections(
+    sections: list[tuple[str, list[dict[str, Any]]]], fmt: OutputFormat, verdict: str, message: str
+) -> None:
+    """Tables of different columns and a verdict: one JSON document (``verdict``,
+    ``message``, ``sections`` by title); CSV tables one after the other, each under a
+    ``# title`` line; rich tables. The verdict goes to stdout with the tables, to stderr
+    with CSV (so that the tables stay machine-readable)."""
+    if fmt is OutputFormat.json:
+        document = {"verdict": verdict, "message": message, "sections": dict(sections)}
+        sys.stdout.write(json.dumps(document, indent=2) + "\n")
+        return
+    for k, (title, rows) in enumerate(sections):
+        if fmt is OutputFormat.csv:
+            sys.stdout.write(("\n" if k else "") + f"# {title}\n")
+        _render_rows(rows, fmt, title)
+    line = f"verdict: {verdict}. {message}"
+    (stderr if fmt is OutputFormat.csv else stdout).print(line, markup=False)
 
 
 @app.command("design")
@@ -539,7 +565,7 @@ def design_command(
 
 @app.command("schema")
 def schema_command(
-    kind: Annotated[str, typer.Argument(help="Which file: glider.")] = "glider",
+    kind: Annotated[str, typer.Argument(help="Which file: glider, vehicle or targets.")] = "glider",
 ) -> None:
     """Print the JSON Schema of a YAML specification file (for editor completion)."""
     from hevsize import spec

@@ -331,3 +331,40 @@ def test_a_non_utf8_file_is_bad_input(tmp_path: Path) -> None:
     result = runner.invoke(app, ["roadload", str(path)])
     assert result.exit_code == 2
     assert result.stderr.strip() == f"error: {path}: not UTF-8 text"
+
+
+def test_size_json_is_one_document_with_the_verdict_and_every_section() -> None:
+    # Three tables printed as three JSON arrays, and the verdict after them, were not one
+    # JSON document: `json.loads` of the output failed with "Extra data".
+    spec = str(SPECS / "targets_p2_hybrid_sedan.yaml")
+    result = runner.invoke(app, ["size", spec, "--no-refine", "--format", "json"])
+    assert result.exit_code in (0, 1), result.output
+    document = json.loads(result.stdout)
+    assert document["verdict"] in ("met", "unmet", "infeasible")
+    assert {"Targets versus verified", "Components", "Sizing trace"} <= set(document["sections"])
+    assert all(isinstance(rows, list) and rows for rows in document["sections"].values())
+
+
+def test_size_csv_keeps_the_verdict_out_of_the_tables() -> None:
+    spec = str(SPECS / "targets_p2_hybrid_sedan.yaml")
+    result = runner.invoke(app, ["size", spec, "--no-refine", "--format", "csv"])
+    assert result.exit_code in (0, 1), result.output
+    assert "verdict" not in result.stdout and "verdict: " in result.stderr
+    titles = [line for line in result.stdout.splitlines() if line.startswith("# ")]
+    assert titles[:3] == ["# Targets versus verified", "# Components", "# Sizing trace"]
+
+
+def test_a_closed_pipe_is_not_an_internal_error() -> None:
+    # `hevsize cycles list --format csv | head -0`: the reader has gone before the first
+    # line (closed right after the start, long before the interpreter has imported numpy).
+    import subprocess
+    import sys
+
+    command = [sys.executable, "-m", "hevsize", "cycles", "list", "--format", "csv"]
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE) as proc:
+        assert proc.stdout is not None and proc.stderr is not None
+        proc.stdout.close()
+        err = proc.stderr.read().decode()
+        proc.wait(timeout=60)
+    assert "internal error" not in err and "Traceback" not in err, err
+    assert proc.returncode == 141
