@@ -163,3 +163,73 @@ def test_radix_bisection_equals_plain_bisection() -> None:
         lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
     column = s.subset(np.arange(7))
     np.testing.assert_array_equal(_bisect_scale(pt, column, front, rear, gear, limit), lo)
+
+
+def _conventional() -> Vehicle:
+    box = Gearbox(gear_ratios=(3.5, 2.0, 1.3, 1.0), final_drive_ratio=4.0, efficiency_frac=0.95)
+    return Vehicle(
+        name="conventional",
+        architecture=Architecture.conventional,
+        glider=GLIDER,
+        engine=load_engine("si95"),
+        gearbox=box,
+    )
+
+
+def test_conventional_braking_step_in_overrun_with_fuel_cut() -> None:
+    car = _conventional()
+    assert car.engine is not None
+    pt = Powertrain(car)
+    aux_w = pt.engine_aux_power_w()  # the vehicle's mechanical accessories + alternator input
+    # 200 N of braking at 15 m/s: wheel 15/0.3 = 50 rad/s, -60 N m. Highest gear in the
+    # running range: 4th, 4 x 50 = 200 rad/s (84-628 rad/s). Overrun through the gearbox
+    # T_in = T_w eta / i = -60 x 0.95 / 4 = -14.25 N m; the accessories take aux/200 more,
+    # T_e = -14.25 + aux/200 > T_ct(200) = -35.2 N m: the engine absorbs it all, fuel cut.
+    p = braking_block(pt, one_step(-200.0, 15.0), 0.0, True)
+    assert p["gear"][0] == 4 and p["engine_speed_rad_per_s"][0] == pytest.approx(200.0)
+    assert p["engine_torque_n_m"][0] == pytest.approx(-14.25 + aux_w / 200.0, rel=1e-12)
+    assert p["fuel_rate_g_per_s"][0] == 0.0 and p["feasible"][0]
+    assert p["friction_brake_force_n"][0] == pytest.approx(0.0, abs=1e-9)
+    # Gearbox loss P_in - P_out = -14.25 x 200 + 60 x 50 = 150 W.
+    assert p["gearbox_loss_w"][0] == pytest.approx(150.0, rel=1e-9)
+    # 3000 N: T_in would be -900 x 0.95 / 4 = -213.75 N m, beyond closed throttle. The
+    # engine holds T_e = T_ct(200), its clutch T_ct - aux/200; the wheels see that times
+    # i / eta, and the friction brakes the rest.
+    t_ct = float(car.engine.closed_throttle_torque_n_m(200.0))
+    p = braking_block(pt, one_step(-3000.0, 15.0), 0.0, True)
+    assert p["engine_torque_n_m"][0] == pytest.approx(t_ct, rel=1e-12)
+    engine_force = (t_ct - aux_w / 200.0) * 4.0 / 0.95 / 0.3
+    assert p["front_force_n"][0] == pytest.approx(engine_force, rel=1e-9)
+    assert p["friction_brake_force_n"][0] == pytest.approx(-3000.0 - engine_force, rel=1e-9)
+    assert p["fuel_rate_g_per_s"][0] == 0.0
+    # At 1 m/s even first gear turns the engine at 14 x 3.33 = 46.7 rad/s, below its
+    # 84 rad/s: the clutch opens, the engine idles, the friction brakes take it all.
+    p = braking_block(pt, one_step(-3000.0, 1.0), 0.0, True)
+    assert p["gear"][0] == 0 and p["front_force_n"][0] == 0.0
+    w_idle = car.engine.min_speed_rad_per_s  # idling, carrying its accessories
+    idle_fuel, _ = car.engine.fuel_rate_g_per_s(w_idle, aux_w / w_idle)
+    assert p["fuel_rate_g_per_s"][0] == pytest.approx(float(idle_fuel), rel=1e-12)
+    assert float(idle_fuel) > 0.0
+    assert p["friction_brake_force_n"][0] == -3000.0
+
+
+def test_a_conventional_burns_fuel_braking_only_where_no_gear_keeps_its_engine_running() -> None:
+    from hevsize.cycles import load_cycle
+    from hevsize.evaluator import evaluate
+    from hevsize.evaluator.braking import overrun_gear
+
+    car = _conventional()
+    for strategy in ("ecms", "rule_based"):
+        result = evaluate(car, load_cycle("udds"), strategy=strategy)
+        steps = result.steps
+        braking = steps["mode"] == Mode.braking
+        coupled = braking & (steps["gear"] > 0)
+        wheel = steps["speed_m_per_s"] / GLIDER.tyre_radius_m
+        assert np.array_equal(steps["gear"][braking], overrun_gear(Powertrain(car), wheel[braking]))
+        # Overrun (T_e < 0): fuel cut; the engine is fuelled only where it has to idle or
+        # where the deceleration is gentler than its accessories' torque (T_e >= 0).
+        cut = coupled & (steps["engine_torque_n_m"] < 0.0)
+        assert np.all(steps["fuel_rate_g_per_s"][cut] == 0.0) and cut.sum() > 100
+        assert np.all(steps["fuel_rate_g_per_s"][braking & ~coupled] > 0.0)
+        assert abs(result.audit.relative_residual) <= 1e-9
+        assert result.regen_recovered_frac == 0.0  # engine braking is not recovery

@@ -303,7 +303,9 @@ def _result(
     else:
         corrected_kg = float("nan")  # too far from charge sustaining for a first-order fix
     braking = np.maximum(-steps.power_w, 0.0)
-    braking_mode = arrays["mode"] == Mode.braking
+    # Braking on the machines: the front force of a conventional vehicle's braking step is
+    # the engine's overrun torque (`braking._overrun_fields`), not recovered energy.
+    braking_mode = (arrays["mode"] == Mode.braking) & (pack is not None)
     regen = np.where(
         braking_mode, np.maximum(-(arrays["front_force_n"] + arrays["rear_force_n"]) * v, 0.0), 0.0
     )

@@ -35,7 +35,7 @@ from hevsize.evaluator.paths import (
     machine_power,
 )
 from hevsize.evaluator.points import Mode, OperatingPoints
-from hevsize.vehicle import ElectricAxle
+from hevsize.vehicle import Architecture, ElectricAxle
 
 IntArray = NDArray[np.int64]
 
@@ -415,9 +415,83 @@ def braking_blocks(
     pt: Powertrain, s: Steps, charge_limit_w: ArrayLike, *engine_idle: ArrayLike
 ) -> list[OperatingPoints]:
     """`braking_block` for each engine state of `engine_idle` (off, idling decoupled):
-    the regeneration does not depend on it, so it is evaluated once."""
+    the regeneration does not depend on it, so it is evaluated once. A conventional
+    vehicle's running engine stays coupled in overrun where a gear allows it
+    (`_overrun_fields`)."""
     fields = _braking_fields(pt, s, charge_limit_w)
-    return [_finish(pt, s, {**idle_engine_fields(pt, s, idle), **fields}) for idle in engine_idle]
+    blocks = []
+    for idle in engine_idle:
+        engine = idle_engine_fields(pt, s, idle)
+        if pt.arch is Architecture.conventional and pt.vehicle.gearbox is not None:
+            engine = _overrun_fields(pt, s, {**engine, **fields})
+            blocks.append(_finish(pt, s, engine))
+        else:
+            blocks.append(_finish(pt, s, {**engine, **fields}))
+    return blocks
+
+
+def overrun_gear(pt: Powertrain, wheel_speed_rad_per_s: FloatArray) -> IntArray:
+    """The highest gear whose engine speed is inside the running range at each wheel speed
+    (0 where none is: the clutch opens and the engine idles)."""
+    ok = pt.gearbox.feasible_gears(
+        wheel_speed_rad_per_s, pt.engine.min_speed_rad_per_s, pt.engine.max_speed_rad_per_s
+    )
+    highest = ok.shape[-1] - np.argmax(ok[..., ::-1], axis=-1)
+    return np.where(ok.any(axis=-1), highest, 0).astype(np.int64)
+
+
+def _overrun_fields(pt: Powertrain, s: Steps, idle: dict[str, Any]) -> dict[str, Any]:
+    """A conventional vehicle braking with its engine coupled in overrun (fuel cut).
+
+    In the highest gear that keeps the engine inside its running range (`overrun_gear`),
+    the engine absorbs the braking torque down to its closed-throttle torque plus its
+    accessories' (brake torque ``T_e = T_in + T_aux`` with ``T_e >= T_ct``); at
+    ``T_e < 0`` the engine map's overrun fuel cut applies (fuel 0, `EngineMap`), at small
+    decelerations ``T_e >= 0`` and the engine is fuelled for what its accessories need.
+    The friction brakes take the rest. Through the gearbox in overrun
+    ``T_in = T_w eta / i + T_spin`` (`Gearbox.input_torque_n_m`), so the wheel torque of a
+    clutch torque is ``T_w = (T_in - T_spin) i / eta``: the demanded wheel torque less the
+    input torque the engine cannot absorb times ``i / eta``. Where no gear keeps the
+    engine running (the last metres before a stop), the `idle` fields: clutch open,
+    engine idling. Zero fuel at negative engine torque is the quasi-static engine model's
+    deceleration fuel cut-off (Guzzella & Sciarretta, *Vehicle Propulsion Systems*, 3rd
+    ed., 2013, ch. 3; the overrun row of docs/components/engine.md).
+    """
+    gb, eng, r, ww = pt.gearbox, pt.engine, s.tyre_radius_m, s.wheel_speed_rad_per_s
+    gear = overrun_gear(pt, ww)
+    coupled = gear > 0
+    if not np.any(coupled):
+        return idle
+    rows = np.flatnonzero(coupled)
+    g, w = gear[rows], ww[rows]
+    wheel_torque = s.force_n[rows] * r
+    w_e = gb.input_speed_rad_per_s(w, g)
+    t_aux = np.where(w_e > 0.0, pt.engine_aux_power_w() / w_e, 0.0)
+    t_demand = gb.input_torque_n_m(wheel_torque, w, g)
+    # The bound on T_e itself (not on T_in), so that T_e >= T_ct holds to the last bit.
+    t_e = np.maximum(t_demand + t_aux, eng.closed_throttle_torque_n_m(w_e))
+    t_clutch = t_e - t_aux
+    delivered = wheel_torque + (t_clutch - t_demand) * gb.total_ratio(g) / gb.efficiency_frac
+    fuel, ok = eng.fuel_rate_g_per_s(w_e, t_e)
+    part = {
+        "engine_speed_rad_per_s": w_e,
+        "engine_torque_n_m": t_e,
+        "fuel_rate_g_per_s": np.where(ok, fuel, 0.0),
+        "gearbox_loss_w": gb.loss_power_w(delivered, w, g),
+        "front_force_n": delivered / r,
+        "friction_brake_force_n": s.force_n[rows] - delivered / r,
+        "gear": g,
+    }
+    out = dict(idle)
+    for name, values in part.items():
+        full = np.array(
+            np.broadcast_to(out.get(name, 0.0), ww.shape), dtype=np.asarray(values).dtype
+        )
+        full[rows] = values
+        out[name] = full
+    out["feasible"] = np.asarray(np.broadcast_to(out.get("feasible", True), ww.shape)).copy()
+    out["feasible"][rows] &= ok
+    return out
 
 
 def _braking_fields(pt: Powertrain, s: Steps, charge_limit_w: ArrayLike) -> dict[str, Any]:
