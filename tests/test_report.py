@@ -222,6 +222,7 @@ class _Sizing:
     message: str = "two targets missed"
     mass_kg: Mapping[str, float] = field(default_factory=lambda: {"glider_kg": 1500.0})
     infeasibilities: tuple[object, ...] = ()
+    refinement: tuple[object, ...] = ()
 
 
 def _check(name: str, sense: str, target: float, verified: float, unit: str) -> TargetCheck:
@@ -266,6 +267,28 @@ def test_sizing_targets_and_trace_in_report_units(outcome: DesignOutcome, tmp_pa
     text = (folder / "report.md").read_text(encoding="utf-8")
     assert "Targets met: 1 of 3" in text and "binding constraint: traction" in text
     assert "**acceleration power**" in text and "(+5.0 %)" in text
+    assert "No refinement: the analytic design was kept" in text
+
+
+def test_the_trace_is_labelled_as_the_analytic_design_with_the_refinement_table(
+    outcome: DesignOutcome, tmp_path: Path
+) -> None:
+    # The trace is the design before refinement: a reader comparing its verified 0-100 km/h
+    # with the targets table saw two figures for one car without being told why.
+    from hevsize.sizing.refine import RefinementStep
+
+    steps = (
+        RefinementStep("electric power", ("acceleration", "grade_peak"), 1.82, 4, True),
+        RefinementStep("battery energy", ("ev_range",), 1.29, 2, True),
+    )
+    sizing = _Sizing(
+        checks=(_check("acceleration", "max", 9.0, 8.4, "s"),), trace=(), refinement=steps
+    )
+    folder = write_report(dataclasses.replace(outcome, sizing=sizing), tmp_path / "r", plots=False)
+    text = (folder / "report.md").read_text(encoding="utf-8")
+    assert "**analytic design, before refinement**" in text
+    assert "| electric power | acceleration, grade_peak | 1.82 | 4 | yes |" in text
+    assert "| battery energy | ev_range | 1.29 | 2 | yes |" in text
 
 
 def test_sizing_trace_reports_grades_in_percent_and_ranges_in_km() -> None:

@@ -221,7 +221,35 @@ def _sizing(outcome: DesignOutcome, tables: ReportTables) -> str:
     return (
         "Each sizing formula with its inputs and result; where it predicts a target, the "
         "figure the verification found and how far it is from the prediction "
-        "(`sizing_trace.csv` has the same rows).\n\n" + "\n".join(items) + "\n"
+        "(`sizing_trace.csv` has the same rows). This is the **analytic design, before "
+        "refinement**: its masses, sizes and verified figures are not those of sections 2-4 "
+        "wherever the refinement below scaled a size.\n\n"
+        + _refinement(outcome)
+        + "\n".join(items)
+        + "\n"
+    )
+
+
+def _refinement(outcome: DesignOutcome) -> str:
+    """The refinement of the analytic sizes: each lever's scale, as a table."""
+    assert outcome.sizing is not None
+    steps = outcome.sizing.refinement
+    if not steps:
+        return "No refinement: the analytic design was kept as it is.\n\n"
+    frame = pd.DataFrame(
+        {
+            "size": [s.lever for s in steps],
+            "targets": [", ".join(s.targets) for s in steps],
+            "refined / analytic [-]": [s.scale for s in steps],
+            "designs verified": [s.evaluations for s in steps],
+            "targets met": ["yes" if s.met else "no" for s in steps],
+        }
+    )
+    return (
+        "Refinement (docs/sizing.md): each size scaled until its targets hold with their "
+        "margin, the whole design verified again at every trial.\n\n"
+        + markdown_table(frame)
+        + "\n"
     )
 
 

@@ -526,18 +526,28 @@ class _Sizer:
             )
         )
         self.trace.add(
-            "gear ratio series",
-            "geometric: i_k = i_1 (i_n/i_1)^((k−1)/(n−1)); progressive with factor ψ",
-            f"{NAUNHEIMER} sec. 4.3; hevsize.components.transmission.geometric_ratios",
-            [
-                ("first gear", first / final_drive, "-"),
-                ("top gear", o.top_gear_ratio, "-"),
-                ("gears", n, "-"),
-                ("progression", o.gear_progression, "-"),
-            ],
+            "final drive ratio",
+            "i_fd = (i_top i_fd) / i_top",
+            f"{NAUNHEIMER}; the top gear ratio is a sizing option",
+            [("overall top-gear ratio", top, "-"), ("top gear", o.top_gear_ratio, "-")],
             final_drive,
             "-",
         )
+        # One row per intermediate gear: the series is the formula's result.
+        for k in range(2, n):
+            self.trace.add(
+                f"gear {k} ratio",
+                "geometric: i_k = i_1 (i_n/i_1)^((k−1)/(n−1)); progressive with factor ψ",
+                f"{NAUNHEIMER} sec. 4.3; hevsize.components.transmission.geometric_ratios",
+                [
+                    ("first gear", first / final_drive, "-"),
+                    ("top gear", o.top_gear_ratio, "-"),
+                    ("gears", n, "-"),
+                    ("progression", o.gear_progression, "-"),
+                ],
+                gears[k - 1],
+                "-",
+            )
         return dataclasses.replace(sizes, gear_ratios=tuple(gears), final_drive_ratio=final_drive)
 
     def _first_gear(self, top: float, launch_torque: float, start_force: float) -> float:
