@@ -105,3 +105,69 @@ def test_us_abc_coefficients_convert_to_si() -> None:
 def test_every_example_glider_spec_loads(path: Path) -> None:
     glider = spec.load_glider_file(path).glider.to_glider()
     assert glider.mass_kg > 0
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        ("true", "glider.mass_kg: must be a number (got true)"),  # YAML bool, an int in Python
+        ("'1500'", "glider.mass_kg: must be a number (got '1500')"),  # quoted: text
+        ("1e9", "glider.mass_kg: must be at most 60000"),  # above the heaviest road vehicle
+    ],
+)
+def test_mass_must_be_a_plausible_number(tmp_path: Path, value: str, message: str) -> None:
+    path = _write(tmp_path, GOOD.replace("mass_kg: 1500", f"mass_kg: {value}"))
+    assert _problems(path) == (f"{path}: {message}",)
+
+
+def test_ints_and_exponent_floats_are_numbers(tmp_path: Path) -> None:
+    # PyYAML reads 1.5e3 as text (YAML 1.1 needs a signed exponent); the loader does not.
+    text = GOOD.replace("mass_kg: 1500", "mass_kg: 1.5e3\n  gross_mass_kg: 1900")
+    glider = spec.load_glider_file(_write(tmp_path, text)).glider
+    assert (glider.mass_kg, glider.gross_mass_kg) == (1500.0, 1900.0)
+
+
+def test_gross_mass_has_the_same_upper_bound(tmp_path: Path) -> None:
+    path = _write(tmp_path, GOOD + "  gross_mass_kg: 80000\n")
+    assert _problems(path) == (f"{path}: glider.gross_mass_kg: must be at most 60000",)
+
+
+def test_a_section_that_is_not_a_mapping(tmp_path: Path) -> None:
+    path = _write(tmp_path, "name: x\nglider: 5\n")
+    assert _problems(path) == (f"{path}: glider: must be a mapping of glider fields",)
+
+
+COASTDOWN = "name: x\nglider: {mass_kg: 1950, tyre_radius_m: 0.355, %s}\n"
+
+
+@pytest.mark.parametrize(
+    ("road_load", "speed_kph"),
+    [
+        # F0 + F1 v + F2 v^2 = 175 - 50 v + 0.47 v^2 first reaches 0 at
+        # v = (50 - sqrt(50^2 - 4 x 175 x 0.47)) / (2 x 0.47) = 3.6234 m/s = 13.04 km/h.
+        ("f0_n: 175, f1_n_per_m_per_s: -50, f2_n_per_m2_per_s2: 0.47", "13.0"),
+        # A + B v + C v^2 = 48 - 5 v + 0.038 v^2 [lbf, mph] first reaches 0 at
+        # v = (5 - sqrt(25 - 4 x 48 x 0.038)) / (2 x 0.038) = 10.426 mph = 16.78 km/h.
+        ("a_lbf: 48, b_lbf_per_mph: -5, c_lbf_per_mph2: 0.038", "16.8"),
+    ],
+)
+def test_road_load_that_turns_negative_names_the_speed(
+    tmp_path: Path, road_load: str, speed_kph: str
+) -> None:
+    (problem,) = _problems(_write(tmp_path, COASTDOWN % road_load))
+    assert problem.startswith(f"{tmp_path / 'car.yaml'}: glider: road load ")
+    assert f"is not positive at {speed_kph} km/h: it must stay > 0 from 0 to 250 km/h" in problem
+
+
+@pytest.mark.parametrize(
+    "road_load",
+    [
+        "f0_n: 175, f1_n_per_m_per_s: -1.1, f2_n_per_m2_per_s2: 0.47",  # minimum F > 0
+        "a_lbf: 48, b_lbf_per_mph: -0.2, c_lbf_per_mph2: 0.038",
+        # 75 - 1.75 v + 0.01 v^2 = 0 first at 75 m/s = 270 km/h: above the checked range.
+        "f0_n: 75, f1_n_per_m_per_s: -1.75, f2_n_per_m2_per_s2: 0.01",
+    ],
+)
+def test_small_negative_linear_terms_of_a_fit_are_accepted(tmp_path: Path, road_load: str) -> None:
+    glider = spec.load_glider_file(_write(tmp_path, COASTDOWN % road_load)).glider
+    assert glider.to_glider().mass_kg == 1950

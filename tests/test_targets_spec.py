@@ -148,3 +148,66 @@ def test_margins_must_lie_in_0_to_100_percent(tmp_path) -> None:  # type: ignore
         "design: {margins_pct: {acceleration: -60}}\n"
     )
     assert "acceleration must be >= 0 and < 100" in _targets_problem(tmp_path, text)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"targets": {"accel_0_100_kph_s": True}}, "must be a number (got true)"),
+        (
+            {"targets": {"grade_sustained": {"percnt": 6, "speed_kph": 90}}},
+            "targets.grade_sustained.percnt: unknown field (did you mean 'percent'?)",
+        ),
+        (
+            {"targets": {"top_speed_kph": 150}, "design": {"margins_pct": {"top_speed_kph": -50}}},
+            "design: margins_pct: unknown target top_speed_kph (did you mean 'top_speed'?); valid",
+        ),
+        (
+            {"design": {"soc_window_pct": [True, 90]}},
+            "design.soc_window_pct.0: must be a number (got true)",
+        ),
+        ({"design": {"nominal_voltage_v": 3}}, "design.nominal_voltage_v: must be greater than 10"),
+    ],
+)
+def test_types_names_and_bounds(tmp_path: Path, change: dict, message: str) -> None:
+    with pytest.raises(InputError) as error:
+        load_targets_file(write(tmp_path, {**EXAMPLE, **change}))
+    assert all(line.startswith(f"{tmp_path / 't.yaml'}: ") for line in error.value.problems)
+    assert any(message in line for line in error.value.problems)
+
+
+def test_soc_windows_are_lists_in_yaml(tmp_path: Path) -> None:
+    data = {**EXAMPLE, "design": {"soc_window_pct": [20, 85]}, "targets": {"top_speed_kph": 180}}
+    options = load_targets_file(write(tmp_path, data)).to_design_targets().options
+    assert (options.soc_min_frac, options.soc_max_frac) == pytest.approx((0.20, 0.85))
+
+
+def test_road_load_stays_positive_up_to_the_top_speed_target(tmp_path: Path) -> None:
+    # 75 - 1.75 v + 0.01 v^2 [N, m/s] first reaches 0 at v = (1.75 - sqrt(1.75^2 - 4 x 75
+    # x 0.01)) / 0.02 = 75 m/s = 270 km/h: fine for a 200 km/h target, not a 300 km/h one.
+    glider = {
+        "mass_kg": 1600,
+        "tyre_radius_m": 0.35,
+        "f0_n": 75,
+        "f1_n_per_m_per_s": -1.75,
+        "f2_n_per_m2_per_s2": 0.01,
+    }
+    data = {**EXAMPLE, "glider": glider, "targets": {"top_speed_kph": 200}}
+    assert load_targets_file(write(tmp_path, data)).targets.top_speed_kph == 200
+    data["targets"] = {"top_speed_kph": 300}
+    with pytest.raises(InputError) as error:
+        load_targets_file(write(tmp_path, data))
+    assert error.value.problems == (
+        f"{tmp_path / 't.yaml'}: glider: road load F0 + F1 v + F2 v^2 is not positive at "
+        "270.0 km/h: it must stay > 0 from 0 to 300 km/h (targets.top_speed_kph); "
+        "check f1_n_per_m_per_s",
+    )
+
+
+def test_a_vehicle_file_is_named_as_such() -> None:
+    path = SPECS / "vehicle_p2_mild48_compact.yaml"
+    with pytest.raises(InputError) as error:
+        load_targets_file(path)
+    assert error.value.problems == (
+        f"{path}: this is a vehicle file; use `hevsize evaluate`, `performance` or `design`",
+    )

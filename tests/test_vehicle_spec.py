@@ -7,7 +7,7 @@ import pytest
 from hevsize import units
 from hevsize.errors import InputError
 from hevsize.spec.common import load_file
-from hevsize.spec.vehicle import VehicleFile
+from hevsize.spec.vehicle import BatterySpec, VehicleFile, load_vehicle_spec
 from hevsize.vehicle import Architecture
 
 SPECS = Path(__file__).resolve().parents[1] / "requirements_specs"
@@ -69,7 +69,7 @@ def test_component_with_no_place_in_the_architecture(tmp_path: Path) -> None:
     with pytest.raises(InputError) as caught:
         load_file(VehicleFile, path)
     assert caught.value.problems == (
-        f"{path}: architecture bev has no place for a 'engine' section",
+        f"{path}: architecture bev has no place for an 'engine' section",
     )
 
 
@@ -138,4 +138,85 @@ def test_unknown_map_names_the_field(tmp_path: Path) -> None:
         load_file(VehicleFile, path)
     assert caught.value.problems == (
         f"{path}: engine.map: unknown engine map 'v12'; known: ci67, insight, prius_jpn, si95",
+    )
+
+
+def test_missing_section_takes_an_before_a_vowel(tmp_path: Path) -> None:
+    path = _write(
+        tmp_path,
+        "name: x\narchitecture: series\n" + GLIDER + "generator: {map: pm49}\n"
+        "rear_axle: {map: pm49, reduction_ratio: 9}\n"
+        "battery: {cell: li7, series: 90, parallel: 3}\n",
+    )
+    with pytest.raises(InputError) as caught:
+        load_file(VehicleFile, path)
+    assert caught.value.problems == (f"{path}: architecture series needs an 'engine' section",)
+
+
+CONVENTIONAL = (
+    "name: x\narchitecture: conventional\n"
+    + GLIDER
+    + "engine: {map: si95}\ngearbox: {ratios: [3, 2, 1], final_drive: 4}\n"
+)
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ('plug_in: "yes"', "plug_in: must be true or false (got 'yes')"),
+        ("plug_in: 1", "plug_in: must be true or false (got 1)"),
+        (
+            "engine: {map: si95, scale_speed: 0}",
+            "engine.scale_speed: must be true or false (got 0)",
+        ),
+        ("aux: {electrical_w: false}", "aux.electrical_w: must be a number (got false)"),
+        ("gearbox: {ratios: [3, true, 1], final_drive: 4}", "gearbox.ratios.1: must be a number"),
+        (  # an optional section: the suggestion looks through `EngineSpec | None`
+            "engine: {map: si95, rated_pwoer_kw: 90}",
+            "engine.rated_pwoer_kw: unknown field (did you mean 'rated_power_kw'?)",
+        ),
+    ],
+)
+def test_field_mistakes_name_the_field(tmp_path: Path, line: str, message: str) -> None:
+    key = line.split(":")[0]
+    text = "\n".join(x for x in CONVENTIONAL.splitlines() if not x.startswith(f"{key}:"))
+    path = _write(tmp_path, text + "\n" + line + "\n")
+    with pytest.raises(InputError) as caught:
+        load_file(VehicleFile, path)
+    (problem,) = caught.value.problems
+    assert problem.startswith(f"{path}: {message}")
+
+
+def test_booleans_and_ints_still_load(tmp_path: Path) -> None:
+    text = CONVENTIONAL.replace("{map: si95}", "{map: si95, rated_power_kw: 90, scale_speed: true}")
+    vehicle = load_file(VehicleFile, _write(tmp_path, text)).build()
+    assert vehicle.engine is not None
+    assert vehicle.engine.rated_power_w == pytest.approx(90e3, rel=1e-9)
+
+
+def test_pack_voltage_has_the_targets_files_lower_bound(tmp_path: Path) -> None:
+    from hevsize.spec.targets import DesignSpec
+
+    bev = (
+        "name: x\narchitecture: bev\n" + GLIDER + "rear_axle: {map: pm49, reduction_ratio: 9}\n"
+        "battery: {cell: li7, energy_kwh: 20, nominal_voltage_v: 3}\n"
+    )
+    path = _write(tmp_path, bev)
+    with pytest.raises(InputError) as caught:
+        load_file(VehicleFile, path)
+    assert caught.value.problems == (f"{path}: battery.nominal_voltage_v: must be greater than 10",)
+    bounds = {
+        str(m)
+        for field in (BatterySpec.model_fields, DesignSpec.model_fields)
+        for m in field["nominal_voltage_v"].metadata
+    }
+    assert bounds == {"Gt(gt=10.0)", "Lt(lt=1500.0)"}
+
+
+def test_a_targets_file_is_named_as_such() -> None:
+    path = SPECS / "targets_p2_hybrid_sedan.yaml"
+    with pytest.raises(InputError) as caught:
+        load_vehicle_spec(path)
+    assert caught.value.problems == (
+        f"{path}: this is a targets file; use `hevsize size` or `hevsize design`",
     )

@@ -10,24 +10,56 @@ each naming the file, the dotted field path and the problem::
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterator
+import re
+import types
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeVar, Union, get_args, get_origin
 
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from hevsize.errors import InputError, located
 
+#: Heaviest vehicle any spec file may describe, as test, curb or gross mass [kg]. The road
+#: vehicles the models cover end at heavy trucks: the heaviest EU combination in
+#: international traffic is 44 t (Council Directive 96/53/EC, Annex I, as amended by
+#: Directive (EU) 2015/719), the US Interstate limit 80,000 lb = 36.3 t (23 U.S.C. 127(a));
+#: 60 t leaves room for the European Modular System combinations of 60 t that some member
+#: states allow nationally (96/53/EC, Art. 4(4)).
+MAX_VEHICLE_MASS_KG = 60_000.0
+
 
 class StrictModel(BaseModel):
-    """Base model: unknown keys, infinities and NaN are errors; instances are immutable."""
+    """Base model: unknown keys, infinities and NaN are errors; instances are immutable.
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    Validation is strict, so YAML's scalar types are kept apart: a number field takes an
+    int or a float but not ``true`` (Python's bool is an int), a bool field only ``true``
+    or ``false`` (not ``"yes"`` or ``1``), a text field no number. YAML has no tuples and
+    gives enums by value, so those fields opt out with ``Field(strict=False)`` (their items
+    stay strict).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2 exponent floats.
+
+    PyYAML follows YAML 1.1, whose floats need a dot and a signed exponent, so ``1e9`` and
+    ``1.5e9`` would be read as text; validation is strict, so they would be rejected.
+    """
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 
 # ----------------------------------------------------------------------------------------
 # Reading files and reporting errors
@@ -45,7 +77,7 @@ def read_yaml(path: Path) -> Any:
     except OSError as error:
         raise InputError(located(str(path), None, f"cannot read: {error.strerror}")) from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_Loader)  # a SafeLoader: no arbitrary objects
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
@@ -80,10 +112,37 @@ def building(source: str, section: str | None = None) -> Iterator[None]:
         raise InputError(located(source, section, str(error))) from None
 
 
-def load_file(model: type[ModelT], path: str | Path) -> ModelT:
-    """Read the YAML file at `path` and validate it against `model`."""
+def load_file(
+    model: type[ModelT], path: str | Path, mistaken: tuple[type[BaseModel], str] | None = None
+) -> ModelT:
+    """Read the YAML file at `path` and validate it against `model`.
+
+    Parameters
+    ----------
+    mistaken
+        Another kind of file this one may be confused with, and the one-line problem to
+        report (``"this is a targets file; use ..."``) when the file has a top-level key
+        only that kind has and none only `model` has, instead of a list of unknown fields.
+    """
     path = Path(path)
-    return validate(model, read_yaml(path), str(path))
+    data = read_yaml(path)
+    if mistaken is not None and _is_other_kind(data, model, mistaken[0]):
+        raise InputError(located(str(path), None, mistaken[1]))
+    return validate(model, data, str(path))
+
+
+def _is_other_kind(data: Any, model: type[BaseModel], other: type[BaseModel]) -> bool:
+    """Whether the top-level keys of `data` are those of `other`'s files, not `model`'s."""
+    if not isinstance(data, dict):
+        return False
+    own, theirs = set(model.model_fields), set(other.model_fields)
+    return bool(data.keys() & (theirs - own)) and not data.keys() & (own - theirs)
+
+
+def did_you_mean(name: str, choices: Iterable[str]) -> str:
+    """`` (did you mean 'x'?)`` for the choice closest to a misspelt `name`, else ``""``."""
+    close = difflib.get_close_matches(name, list(choices), n=1)
+    return f" (did you mean '{close[0]}'?)" if close else ""
 
 
 def _describe(model: type[BaseModel], item: Any, source: str) -> str:
@@ -99,13 +158,28 @@ def _describe(model: type[BaseModel], item: Any, source: str) -> str:
     elif kind in _BOUND_WORDS:
         bound_key, words = _BOUND_WORDS[kind]
         problem = f"must be {words} {_number(ctx[bound_key])}"
-    elif kind in {"float_parsing", "float_type", "int_parsing", "int_type"}:
-        problem = f"must be a number (got {item.get('input')!r})"
+    elif kind in {"float_parsing", "float_type"}:
+        problem = f"must be a number (got {_yaml(item.get('input'))})"
+    elif kind in {"int_parsing", "int_type", "int_from_float"}:
+        problem = f"must be a whole number (got {_yaml(item.get('input'))})"
+    elif kind in {"bool_parsing", "bool_type"}:
+        problem = f"must be true or false (got {_yaml(item.get('input'))})"
+    elif kind == "model_type":
+        problem = f"must be a mapping of {loc[-1] if loc else 'top-level'} fields"
+    elif kind == "dict_type":
+        problem = "must be a mapping"
     elif kind == "value_error":
         problem = str(ctx.get("error", item["msg"]))
     else:
         problem = item["msg"][:1].lower() + item["msg"][1:]
     return located(source, where, problem)
+
+
+def _yaml(value: Any) -> str:
+    """A scalar as the YAML file spells it: ``true``, ``null``, ``'text'``, ``1.5``."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return "null" if value is None else repr(value)
 
 
 def _number(value: Any) -> str:
@@ -126,13 +200,17 @@ def _suggestion(model: type[BaseModel], loc: list[str]) -> str:
     target: type[BaseModel] | None = model
     for part in loc[:-1]:
         field = target.model_fields.get(part) if target else None
-        annotation = field.annotation if field else None
-        target = (
-            annotation
-            if isinstance(annotation, type) and issubclass(annotation, BaseModel)
-            else None
-        )
+        target = _model_in(field.annotation) if field else None
     if target is None or not loc:
         return ""
-    close = difflib.get_close_matches(loc[-1], list(target.model_fields), n=1)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+    return did_you_mean(loc[-1], target.model_fields)
+
+
+def _model_in(annotation: Any) -> type[BaseModel] | None:
+    """The model class of a field annotated ``Model`` or ``Model | None``, else None."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    if get_origin(annotation) in {Union, types.UnionType}:
+        models = [m for m in map(_model_in, get_args(annotation)) if m is not None]
+        return models[0] if len(models) == 1 else None
+    return None

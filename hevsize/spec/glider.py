@@ -6,16 +6,22 @@ once, through `hevsize.units`, when the core dataclass is built.
 
 from __future__ import annotations
 
+import math
 from typing import Any, Self
 
 from pydantic import Field, model_validator
 
 from hevsize import coastdown, roadload, units
-from hevsize.spec.common import StrictModel
+from hevsize.spec.common import MAX_VEHICLE_MASS_KG, StrictModel
 
 #: Equivalent-mass factor of wheels and tyres when none is given [-] (Gillespie 1992, ch. 2:
 #: mass factor 1 + 0.04 + 0.0025 N^2, of which 0.04 is the wheels).
 DEFAULT_WHEEL_MASS_FACTOR = 1.04
+
+#: Highest speed up to which a coast-down or US target road load must stay positive
+#: [km/h]: above the top speed of the cars and light trucks the tool sizes. A fit may
+#: have a small negative F1 or B, but must not make the road push the vehicle.
+ROAD_LOAD_CHECK_SPEED_KPH = 250.0
 
 
 class GliderSpec(StrictModel):
@@ -27,9 +33,14 @@ class GliderSpec(StrictModel):
     ``b_lbf_per_mph``, ``c_lbf_per_mph2``).
     """
 
-    mass_kg: float = Field(gt=0, description="Test mass [kg] (curb mass plus test load).")
+    mass_kg: float = Field(
+        gt=0, le=MAX_VEHICLE_MASS_KG, description="Test mass [kg] (curb mass plus test load)."
+    )
     gross_mass_kg: float | None = Field(
-        default=None, gt=0, description="Gross vehicle mass [kg] for grade checks."
+        default=None,
+        gt=0,
+        le=MAX_VEHICLE_MASS_KG,
+        description="Gross vehicle mass [kg] for grade checks.",
     )
     tyre_radius_m: float = Field(gt=0, le=1.0, description="Tyre dynamic rolling radius [m].")
 
@@ -103,6 +114,9 @@ class GliderSpec(StrictModel):
         ]
         if missing:
             raise ValueError(f"road load form {given[0]} is missing {', '.join(missing)}")
+        problem = self.road_load_problem(ROAD_LOAD_CHECK_SPEED_KPH)
+        if problem:
+            raise ValueError(problem)
         if self.air_density_kg_per_m3 is not None and self.ambient_temperature_c is not None:
             raise ValueError("give air_density_kg_per_m3 or ambient conditions, not both")
         if (self.ambient_temperature_c is None) != (self.ambient_pressure_kpa is None):
@@ -112,6 +126,39 @@ class GliderSpec(StrictModel):
         if self.gross_mass_kg is not None and self.gross_mass_kg < self.mass_kg:
             raise ValueError("gross_mass_kg must not be below mass_kg")
         return self
+
+    def road_load_problem(self, max_speed_kph: float, limit_source: str = "") -> str | None:
+        """Why a coast-down or US target road load is not positive up to `max_speed_kph`
+        [km/h] (a field named `limit_source`, if any), naming the first speed where it
+        fails; None when it is positive."""
+        coefficients = self.coastdown_coefficients()
+        if coefficients is None:
+            return None  # the physical form's terms are each non-negative
+        speed = _first_nonpositive_speed_m_per_s(*coefficients, units.kph_to_m_per_s(max_speed_kph))
+        if speed is None:
+            return None
+        form, linear = (
+            ("F0 + F1 v + F2 v^2", "f1_n_per_m_per_s")
+            if self.f0_n is not None
+            else ("A + B v + C v^2", "b_lbf_per_mph")
+        )
+        return (
+            f"road load {form} is not positive at {units.m_per_s_to_kph(speed):.1f} km/h: "
+            f"it must stay > 0 from 0 to {max_speed_kph:g} km/h"
+            + (f" ({limit_source})" if limit_source else "")
+            + f"; check {linear}"
+        )
+
+    def coastdown_coefficients(self) -> tuple[float, float, float] | None:
+        """SI ``(F0 [N], F1 [N/(m/s)], F2 [N/(m/s)^2])`` of a coast-down or US target road
+        load; None for the physical form."""
+        if self.f0_n is not None and self.f2_n_per_m2_per_s2 is not None:
+            return self.f0_n, self.f1_n_per_m_per_s or 0.0, self.f2_n_per_m2_per_s2
+        if self.a_lbf is not None and self.c_lbf_per_mph2 is not None:
+            return coastdown.coastdown_from_us_abc(
+                self.a_lbf, self.b_lbf_per_mph or 0.0, self.c_lbf_per_mph2
+            )
+        return None
 
     def air_density(self) -> float:
         """Air density [kg/m^3]: given, from ambient conditions, or the standard value."""
@@ -161,16 +208,28 @@ class GliderSpec(StrictModel):
             return roadload.Glider(
                 cd=self.cd, frontal_area_m2=self.frontal_area_m2, crr=self.crr, **common
             )
-        if self.f0_n is not None and self.f2_n_per_m2_per_s2 is not None:
-            f0, f1, f2 = self.f0_n, self.f1_n_per_m_per_s or 0.0, self.f2_n_per_m2_per_s2
-        else:
-            assert self.a_lbf is not None and self.c_lbf_per_mph2 is not None
-            f0, f1, f2 = coastdown.coastdown_from_us_abc(
-                self.a_lbf, self.b_lbf_per_mph or 0.0, self.c_lbf_per_mph2
-            )
+        coefficients = self.coastdown_coefficients()
+        assert coefficients is not None  # validated: exactly one road-load form
+        f0, f1, f2 = coefficients
         return roadload.Glider.from_coastdown(
             f0_n=f0, f1_n_per_m_per_s=f1, f2_n_per_m2_per_s2=f2, **common
         )
+
+
+def _first_nonpositive_speed_m_per_s(
+    f0_n: float, f1_n_per_m_per_s: float, f2_n_per_m2_per_s2: float, max_speed_m_per_s: float
+) -> float | None:
+    """Lowest speed in (0, max] at which ``F0 + F1 v + F2 v^2 <= 0`` [m/s], else None.
+
+    With ``F0 >= 0`` and ``F2 > 0`` the parabola can only reach zero at a positive speed
+    when ``F1 < 0``; it then does at its smaller root ``(-F1 - sqrt(F1^2 - 4 F0 F2)) /
+    (2 F2)`` if the discriminant is not negative.
+    """
+    discriminant = f1_n_per_m_per_s**2 - 4.0 * f0_n * f2_n_per_m2_per_s2
+    if f1_n_per_m_per_s >= 0 or discriminant < 0:
+        return None
+    root = (-f1_n_per_m_per_s - math.sqrt(discriminant)) / (2.0 * f2_n_per_m2_per_s2)
+    return None if root > max_speed_m_per_s else root
 
 
 _OPTIONAL_ROAD_LOAD_FIELDS = frozenset({"f1_n_per_m_per_s", "b_lbf_per_mph"})

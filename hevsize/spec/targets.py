@@ -26,9 +26,16 @@ from hevsize.components.masses import (
 )
 from hevsize.cycles import shipped_cycle_names
 from hevsize.sizing import targets as core
-from hevsize.spec.common import StrictModel, load_file
-from hevsize.spec.glider import GliderSpec
-from hevsize.spec.vehicle import AuxSpec, EnergyManagementSpec, shipped_map
+from hevsize.spec.common import StrictModel, did_you_mean, load_file
+from hevsize.spec.glider import ROAD_LOAD_CHECK_SPEED_KPH, GliderSpec
+from hevsize.spec.vehicle import (
+    MAX_NOMINAL_VOLTAGE_V,
+    MIN_NOMINAL_VOLTAGE_V,
+    AuxSpec,
+    EnergyManagementSpec,
+    VehicleFile,
+    shipped_map,
+)
 from hevsize.vehicle import Architecture, Traction
 
 #: Architecture names of a targets file → (architecture, plug-in).
@@ -44,6 +51,9 @@ ARCHITECTURES: dict[str, tuple[Architecture, bool]] = {
     "series": (Architecture.series, False),
     "series_phev": (Architecture.series, True),
 }
+#: What `load_targets_file` says of a vehicle file.
+IS_A_VEHICLE_FILE = "this is a vehicle file; use `hevsize evaluate`, `performance` or `design`"
+
 ArchitectureName = Literal[
     "conventional",
     "bev",
@@ -118,8 +128,8 @@ class RangeSpec(StrictModel):
     km: float = Field(gt=0, lt=5000)
     cycle: str = "udds"
     soc_window_pct: tuple[float, float] | None = Field(
-        default=None, description="Usable SOC window [%] (low, high)."
-    )
+        default=None, strict=False, description="Usable SOC window [%] (low, high)."
+    )  # lax: YAML gives a list; the items stay strict
 
     @model_validator(mode="after")
     def _valid(self) -> Self:
@@ -260,8 +270,10 @@ class DesignSpec(EnergyManagementSpec):
     machine_map: str = "generic"
     machine_max_speed_rpm: float = Field(default=12000.0, gt=1000, lt=40000)
     battery_cell: str | None = None
-    nominal_voltage_v: float = Field(default=350.0, gt=10, lt=1500)
-    soc_window_pct: tuple[float, float] | None = None
+    nominal_voltage_v: float = Field(
+        default=350.0, gt=MIN_NOMINAL_VOLTAGE_V, lt=MAX_NOMINAL_VOLTAGE_V
+    )
+    soc_window_pct: tuple[float, float] | None = Field(default=None, strict=False)  # a list
     n_gears: int = Field(default=6, ge=1, le=12)
     gear_progression: float = Field(default=1.0, ge=1.0, lt=1.5)
     top_gear_ratio: float = Field(default=0.75, gt=0.3, lt=2)
@@ -290,15 +302,17 @@ class DesignSpec(EnergyManagementSpec):
 
     @model_validator(mode="after")
     def _valid(self) -> Self:
+        unknown = sorted(set(self.margins_pct) - set(core.TARGET_SENSES))
+        if unknown:  # before the values: a misspelt name's value means nothing
+            raise ValueError(
+                f"margins_pct: unknown target {', '.join(unknown)}"
+                + did_you_mean(unknown[0], core.TARGET_SENSES)
+                + "; valid: "
+                + ", ".join(core.TARGET_SENSES)
+            )
         bad = sorted(name for name, pct in self.margins_pct.items() if not 0.0 <= pct < 100.0)
         if bad:
             raise ValueError(f"margins_pct: {', '.join(bad)} must be >= 0 and < 100")
-        unknown = sorted(set(self.margins_pct) - set(core.TARGET_SENSES))
-        if unknown:
-            raise ValueError(
-                f"margins_pct: unknown target {', '.join(unknown)}; valid: "
-                + ", ".join(core.TARGET_SENSES)
-            )
         if self.soc_window_pct is not None and not (
             0 <= self.soc_window_pct[0] < self.soc_window_pct[1] <= 100
         ):
@@ -316,6 +330,15 @@ class TargetsFile(StrictModel):
     targets: TargetsSpec
     design: DesignSpec = Field(default_factory=DesignSpec)
     aux: AuxSpec = Field(default_factory=AuxSpec)
+
+    @model_validator(mode="after")
+    def _road_load_to_top_speed(self) -> Self:
+        top_speed_kph = self.targets.top_speed_kph
+        if top_speed_kph is not None and top_speed_kph > ROAD_LOAD_CHECK_SPEED_KPH:
+            problem = self.glider.road_load_problem(top_speed_kph, "targets.top_speed_kph")
+            if problem:
+                raise ValueError(f"glider: {problem}")
+        return self
 
     @model_validator(mode="after")
     def _targets_fit_the_architecture(self) -> Self:
@@ -417,5 +440,6 @@ class TargetsFile(StrictModel):
 
 
 def load_targets_file(path: str | Path) -> TargetsFile:
-    """Read and validate a targets file; problems are `InputError` lines."""
-    return load_file(TargetsFile, path)
+    """Read and validate a targets file; problems are `InputError` lines (a vehicle file,
+    recognised by its sections, in one line)."""
+    return load_file(TargetsFile, path, mistaken=(VehicleFile, IS_A_VEHICLE_FILE))

@@ -8,6 +8,7 @@ component masses (the sizing pipeline does, through its mass closure).
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Literal, Self, TypeVar
@@ -30,6 +31,16 @@ from hevsize.vehicle import (
 )
 
 _T = TypeVar("_T")
+
+#: Nominal voltage of a traction pack [V], in a vehicle file and a targets file alike. Above
+#: 10 V, so a single cell's voltage (about 3.6 V) typed for the pack's is an error, while
+#: the lowest shipped pack (the 48 V mild hybrid's, 50 V) passes; below 1500 V DC, the top of
+#: the "low voltage" range of the Low Voltage Directive 2014/35/EU (Art. 1).
+MIN_NOMINAL_VOLTAGE_V = 10.0
+MAX_NOMINAL_VOLTAGE_V = 1500.0
+
+#: What `load_vehicle_spec` says of a targets file.
+IS_A_TARGETS_FILE = "this is a targets file; use `hevsize size` or `hevsize design`"
 
 
 def shipped_map(map_id: str, kind: str, also: str = "") -> str:
@@ -145,7 +156,9 @@ class BatterySpec(StrictModel):
         return shipped_map(value, "battery_cell")
 
     energy_kwh: float | None = Field(default=None, gt=0, lt=500, description="Total [kWh].")
-    nominal_voltage_v: float | None = Field(default=None, gt=0, lt=1500, description="[V].")
+    nominal_voltage_v: float | None = Field(
+        default=None, gt=MIN_NOMINAL_VOLTAGE_V, lt=MAX_NOMINAL_VOLTAGE_V, description="[V]."
+    )
     series: int | None = Field(default=None, ge=1, le=1000, description="Cells in series.")
     parallel: int | None = Field(default=None, ge=1, le=1000, description="Strings.")
     soc_min_pct: float = Field(default=20.0, ge=0, lt=100, description="Usable window low [%].")
@@ -268,7 +281,7 @@ class VehicleFile(StrictModel):
 
     name: str = Field(min_length=1)
     description: str | None = None
-    architecture: Architecture
+    architecture: Architecture = Field(strict=False)  # YAML gives the enum's value
     plug_in: bool = False
     fuel: Literal["gasoline_e0", "gasoline_e10", "e85", "diesel_ulsd", "b20"] | None = Field(
         default=None, description="Fuel burned; default the engine map's test fuel."
@@ -361,8 +374,13 @@ class VehicleFile(StrictModel):
         present = {name for name, section in sections.items() if section is not None}
         problems = layout_problems(self.architecture, self.plug_in, present)
         if problems:
-            raise ValueError("; ".join(p.replace("p2_motor", "p2_machine") for p in problems))
+            raise ValueError("; ".join(_in_file_terms(p) for p in problems))
         return self
+
+
+def _in_file_terms(problem: str) -> str:
+    """A core layout problem in the file's words: its section names, 'an' before a vowel."""
+    return re.sub(r"\ba '(?=[aeiou])", "an '", problem.replace("p2_motor", "p2_machine"))
 
 
 def load_vehicle_file(path: str | Path) -> Vehicle:
@@ -375,5 +393,10 @@ def load_vehicle_file(path: str | Path) -> Vehicle:
 
 def load_vehicle_spec(path: str | Path) -> VehicleFile:
     """Read and validate a fully specified vehicle file (`VehicleFile.build` makes the
-    core `Vehicle`; its ``energy_management`` the strategy of its cycle runs)."""
-    return load_file(VehicleFile, path)
+    core `Vehicle`; its ``energy_management`` the strategy of its cycle runs).
+
+    A targets file is recognised by its sections and reported in one line.
+    """
+    from hevsize.spec.targets import TargetsFile  # imports this module
+
+    return load_file(VehicleFile, path, mistaken=(TargetsFile, IS_A_TARGETS_FILE))
