@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 from hevsize import cycles, roadload, spec, units
 from hevsize.components import maps
+from hevsize.errors import InputError, located
 from hevsize.outputs import atomic_output_dir
 
 if TYPE_CHECKING:
@@ -185,10 +186,15 @@ def evaluate_vehicle(
     params = configured(
         *spec.energy_management.overridden(strategy, min_engine_on_s, min_engine_off_s)
     )
-    return [
-        evaluate(vehicle, cycles.load_cycle(name), strategy=params, scheme=scheme)
-        for name in cycle_names
-    ]
+    loaded = [cycles.load_cycle(name) for name in cycle_names]
+    named: dict[str, list[str]] = {}
+    for name, cycle in zip(cycle_names, loaded, strict=True):
+        named.setdefault(cycle.name, []).append(str(name))
+    twice = {k: v for k, v in named.items() if len(v) > 1}
+    if twice:
+        same = "; ".join(f"{', '.join(v)} are all named {k!r}" for k, v in twice.items())
+        raise InputError(located(None, "--cycle", f"{same}: one result per name (rename a file)"))
+    return [evaluate(vehicle, cycle, strategy=params, scheme=scheme) for cycle in loaded]
 
 
 def write_cycle_results(results: list[CycleResult], outdir: str | Path, *, force: bool) -> Path:

@@ -103,6 +103,22 @@ def _reporting_errors() -> Iterator[None]:
                 stderr.print(f"warning: {warning.message}", markup=False)
 
 
+def _check_engine_times(on_s: float | None, off_s: float | None) -> None:
+    """The options' minimum engine times within the bounds a vehicle file has for them."""
+    from hevsize.spec.vehicle import EnergyManagementSpec
+
+    for option, value, field in (
+        ("--min-engine-on", on_s, "min_engine_on_s"),
+        ("--min-engine-off", off_s, "min_engine_off_s"),
+    ):
+        info = EnergyManagementSpec.model_fields[field]
+        limit = next(float(m.lt) for m in info.metadata if hasattr(m, "lt"))  # the `lt=` bound
+        if value is not None and not (0.0 <= value < limit):
+            raise InputError(
+                located(None, option, f"must be >= 0 and < {limit:g} s, got {value:g}")
+            )
+
+
 class OutputFormat(StrEnum):
     """Rendering of a result table."""
 
@@ -217,7 +233,9 @@ def cycles_list(
 @cycles_app.command("show")
 def cycles_show(
     cycle: Annotated[str, typer.Argument(help="A shipped cycle name or a CSV file.")],
-    dt_s: Annotated[float, typer.Option("--dt", help="Resampling step of a CSV cycle [s].")] = 1.0,
+    dt_s: Annotated[
+        float, typer.Option("--dt", help="Resampling step of the cycle, shipped or CSV \\[s].")
+    ] = 1.0,
     fmt: Annotated[OutputFormat, typer.Option("--format", help="Output format.")] = (
         OutputFormat.table
     ),
@@ -375,7 +393,7 @@ def evaluate_command(
         typer.Option(
             "--min-engine-on",
             min=0.0,
-            help="Minimum engine on-time [s] (default: the file's, else ECMS 0, rules 5).",
+            help="Minimum engine on-time \\[s] (default: the file's, else ECMS 0, rules 5).",
         ),
     ] = None,
     min_engine_off: Annotated[
@@ -383,7 +401,7 @@ def evaluate_command(
         typer.Option(
             "--min-engine-off",
             min=0.0,
-            help="Minimum engine off-time [s] (default: the file's, else ECMS 0, rules 3).",
+            help="Minimum engine off-time \\[s] (default: the file's, else ECMS 0, rules 3).",
         ),
     ] = None,
 ) -> None:
@@ -391,6 +409,11 @@ def evaluate_command(
     from hevsize import api
 
     with _reporting_errors():
+        _check_engine_times(min_engine_on, min_engine_off)
+        if output is not None:
+            from hevsize.outputs import check_output_dir
+
+            check_output_dir(output, force=force)  # before the work, not after it
         results = api.evaluate_vehicle(
             spec,
             cycle_names=cycle or ["udds", "hwfet"],
@@ -504,13 +527,13 @@ def design_command(
     min_engine_on: Annotated[
         float | None,
         typer.Option(
-            "--min-engine-on", min=0.0, help="Minimum engine on-time [s] (default: the file's)."
+            "--min-engine-on", min=0.0, help="Minimum engine on-time \\[s] (default: the file's)."
         ),
     ] = None,
     min_engine_off: Annotated[
         float | None,
         typer.Option(
-            "--min-engine-off", min=0.0, help="Minimum engine off-time [s] (default: the file's)."
+            "--min-engine-off", min=0.0, help="Minimum engine off-time \\[s] (default: the file's)."
         ),
     ] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
@@ -537,8 +560,11 @@ def design_command(
             TimeElapsedColumn(),
             console=stderr,
             transient=True,
+            # Off when stderr is not a terminal: it would print a blank line, not a bar.
+            disable=not stderr.is_terminal,
         ) as bar,
     ):
+        _check_engine_times(min_engine_on, min_engine_off)
         task = bar.add_task("starting", total=None)
         run = run_design(
             targets,

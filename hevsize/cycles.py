@@ -63,6 +63,10 @@ IDLE_SPEED_M_PER_S: float = 0.1
 #: Accelerations beyond this magnitude [m/s^2] in a CSV trace raise a `CycleWarning`
 #: (about 0.5 g: beyond any regulatory schedule, US06 peaks near 3.8 m/s^2).
 PLAUSIBLE_ACCEL_M_PER_S2: float = 5.0
+#: Longest CSV trace accepted [s]: one day. The regulatory schedules last 10-30 min and a
+#: logged day of driving fits; beyond it the time column is most likely in ms, and a 1 s
+#: resampling would need memory beyond the machine (1e8 s took 11 GB to show).
+MAX_CYCLE_DURATION_S: float = 86_400.0
 
 PhaseBounds = Mapping[str, tuple[float, float]]
 
@@ -521,12 +525,22 @@ def load_cycle(name_or_path: str | os.PathLike[str], *, dt_s: float | None = 1.0
     if isinstance(name_or_path, str):
         key = name_or_path.strip().lower()
         if key in shipped_cycle_names():
-            return _load_shipped(key, dt_s)
+            return _moving(_load_shipped(key, dt_s), key, dt_s)
     path = Path(name_or_path)
+    if path.is_dir():
+        raise InputError(located(str(path), None, "is a folder, not a cycle CSV file"))
     if not path.is_file():
         raise _unknown_cycle(name_or_path)
-    cycle = _cycle_from_csv(path, str(path))
-    return _with_step(cycle, dt_s)
+    return _moving(_with_step(_cycle_from_csv(path, str(path)), dt_s), str(path), dt_s)
+
+
+def _moving(cycle: Cycle, label: str, dt_s: float | None) -> Cycle:
+    """`cycle`, refused when it covers no distance (all at rest, or resampled to a step
+    longer than its motion): every per-km result would divide by zero."""
+    if not cycle.distance_m > 0.0:
+        step = "" if dt_s is None else f" at a {dt_s:g} s time step"
+        raise InputError(located(label, None, f"the trace covers no distance{step}"))
+    return cycle
 
 
 # --- CSV reading -----------------------------------------------------------------------
@@ -632,6 +646,17 @@ def _cycle_from_csv(source: Path | io.StringIO, label: str) -> Cycle:
             located(label, None, problem)
             for problem in _trace_problems(raw, _row, nonneg=picked["speed"][0])
         ]
+    if not problems:
+        time = raw[picked["time"][0]] * picked["time"][1]
+        if time[-1] - time[0] > MAX_CYCLE_DURATION_S:
+            problems.append(
+                located(
+                    label,
+                    picked["time"][0],
+                    f"the trace lasts {time[-1] - time[0]:.3g} s, more than a day "
+                    f"({MAX_CYCLE_DURATION_S:g} s): is the time in milliseconds?",
+                )
+            )
     if problems:
         raise InputError(*problems)
     si = {quantity: raw[column] * factor for quantity, (column, factor) in picked.items()}

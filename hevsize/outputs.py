@@ -2,18 +2,24 @@
 
 Outputs are written into a temporary folder beside the target and moved into place with
 one `os.replace` (atomic on POSIX within a file system). An interrupted run leaves at most
-a ``.<name>.tmp-*`` folder, never a partial target. A folder that hevsize wrote carries a
-marker file; an existing target without it is not replaced unless ``force`` is given.
+a ``.<name>.tmp-<pid>-*`` folder, never a partial target: SIGTERM and SIGHUP (what
+``timeout`` and a closed terminal send) remove it like Ctrl-C does, and the next run into
+the same target removes those of processes no longer alive (SIGKILL). A folder that
+hevsize wrote carries a marker file; an existing target without it is not replaced unless
+``force`` is given; the working folder, or a folder containing it, is never a target.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import signal
 import tempfile
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from types import FrameType
 
 from hevsize.errors import InputError, located
 
@@ -42,16 +48,67 @@ def atomic_output_dir(target: str | Path, *, force: bool = False) -> Iterator[Pa
     check_output_dir(target, force=force)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
+        _remove_orphans(target)
+        prefix = f".{target.name}.tmp-{os.getpid()}-"
+        staging = Path(tempfile.mkdtemp(prefix=prefix, dir=target.parent))
     except OSError as error:
         raise InputError(located(str(target), None, f"cannot write: {error.strerror}")) from None
     try:
-        yield staging
-        (staging / MARKER).write_text("written by hevsize\n", encoding="utf-8")
-        _swap_into_place(staging, target)
+        with _terminate_as_exit():
+            yield staging
+            (staging / MARKER).write_text("written by hevsize\n", encoding="utf-8")
+            _swap_into_place(staging, target)
+    except OSError as error:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise InputError(located(str(target), None, f"cannot write: {error.strerror}")) from None
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+
+
+#: Signals turned into `SystemExit` while an output folder is being written.
+_CLEANUP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+
+@contextmanager
+def _terminate_as_exit() -> Iterator[None]:
+    """While active, SIGTERM and SIGHUP raise `SystemExit(128 + signal)`, so that the
+    ``except BaseException`` cleanup runs as it does for Ctrl-C (Python's default for
+    them is to die at once). Only the main thread can set handlers; elsewhere nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def leave(signum: int, frame: FrameType | None) -> None:
+        raise SystemExit(128 + signum)
+
+    previous = {sig: signal.signal(sig, leave) for sig in _CLEANUP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _remove_orphans(target: Path) -> None:
+    """Remove the staging and retired folders of `target` that a killed run left behind
+    (their process no longer exists; folders of a live run are left alone)."""
+    for kind in ("tmp", "old"):
+        for path in target.parent.glob(f".{target.name}.{kind}-*"):
+            pid = path.name[len(f".{target.name}.{kind}-") :].split("-", 1)[0]
+            if path.is_dir() and pid.isdigit() and not _alive(int(pid)):
+                shutil.rmtree(path, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    """Whether process `pid` exists (signal 0 probes without sending anything)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's process
+    return True
 
 
 def check_output_dir(target: str | Path, *, force: bool = False) -> None:
@@ -60,6 +117,12 @@ def check_output_dir(target: str | Path, *, force: bool = False) -> None:
     Checked before a long run starts, and again when the run writes.
     """
     target = Path(target)
+    if str(target) in ("", "."):
+        raise InputError(located(str(target), None, "the working folder is not an output folder"))
+    resolved, here = target.resolve(), Path.cwd().resolve()
+    if resolved == here or resolved in here.parents:
+        problem = "is the working folder or contains it; give the output a folder of its own"
+        raise InputError(located(str(target), None, problem))
     if target.is_file():
         raise InputError(located(str(target), None, "exists and is a file, not a folder"))
     if any(parent.is_file() for parent in target.parents):
@@ -79,7 +142,17 @@ def _swap_into_place(staging: Path, target: Path) -> None:
     if not target.exists():
         os.replace(staging, target)
         return
-    retired = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
-    os.replace(target, retired / target.name)
-    os.replace(staging, target)
-    shutil.rmtree(retired, ignore_errors=True)
+    prefix = f".{target.name}.old-{os.getpid()}-"
+    retired = Path(tempfile.mkdtemp(prefix=prefix, dir=target.parent))
+    try:
+        os.replace(target, retired / target.name)
+    except OSError:
+        shutil.rmtree(retired, ignore_errors=True)
+        raise
+    try:
+        os.replace(staging, target)
+    except OSError:
+        os.replace(retired / target.name, target)  # the old folder back in place
+        raise
+    finally:
+        shutil.rmtree(retired, ignore_errors=True)

@@ -368,3 +368,38 @@ def test_a_closed_pipe_is_not_an_internal_error() -> None:
         proc.wait(timeout=60)
     assert "internal error" not in err and "Traceback" not in err, err
     assert proc.returncode == 141
+
+
+def test_two_cycles_of_one_name_are_bad_input_before_any_run(tmp_path: Path) -> None:
+    # `-c udds -c elsewhere/udds.csv -o DIR` wrote one udds_steps.csv: a result was lost.
+    trace = tmp_path / "udds.csv"
+    trace.write_text("time_s,speed_kph\n0,0\n10,20\n20,0\n")
+    spec = str(SPECS / "vehicle_p2_mild48_compact.yaml")
+    out = tmp_path / "out"
+    result = runner.invoke(app, ["evaluate", spec, "-c", "udds", "-c", str(trace), "-o", str(out)])
+    assert result.exit_code == 2 and "are all named 'udds'" in result.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("value", ["inf", "600", "1e6"])
+def test_a_minimum_engine_time_obeys_the_vehicle_file_bound(value: str) -> None:
+    # The file allows < 600 s; the option took inf and ran the engine 98 % of the time.
+    spec = str(SPECS / "vehicle_p2_mild48_compact.yaml")
+    result = runner.invoke(app, ["evaluate", spec, "-c", "udds", "--min-engine-on", value])
+    assert result.exit_code == 2
+    assert "--min-engine-on: must be >= 0 and < 600 s" in result.stderr
+
+
+def test_evaluate_checks_its_output_folder_before_the_work(tmp_path: Path) -> None:
+    spec = str(SPECS / "vehicle_p2_mild48_compact.yaml")
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    result = runner.invoke(app, ["evaluate", spec, "-c", "udds", "-o", str(afile)])
+    assert result.exit_code == 2 and "is a file" in result.stderr
+    assert "Cycles" not in result.stdout  # no results printed, then refused
+
+
+def test_a_plot_name_that_is_not_png_is_bad_input(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["maps", "show", "si95", "--plot", str(tmp_path / "x.pdf")])
+    assert result.exit_code == 2 and "give a .png file name" in result.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -349,3 +349,37 @@ def test_plausible_trace_does_not_warn(tmp_path: Path) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         load_cycle(path)
+
+
+@pytest.mark.parametrize(
+    ("rows", "dt_s", "problem"),
+    [
+        ("0,0\n1,0\n2,0\n", 1.0, "the trace covers no distance at a 1 s time step"),
+        # 10 km/h for 2 ms: resampled to 1 s, nothing of the motion is left.
+        ("0,0\n0.001,10\n0.002,0\n", 1.0, "the trace covers no distance at a 1 s time step"),
+        ("0,0\n100000000,10\n200000000,0\n", 1.0, "more than a day (86400 s)"),
+    ],
+)
+def test_a_trace_that_goes_nowhere_or_lasts_years_is_bad_input(
+    tmp_path: Path, rows: str, dt_s: float, problem: str
+) -> None:
+    # Before: the zero-distance trace crashed `hevsize evaluate` (ZeroDivisionError in the
+    # per-km figures); the millisecond one took 11 GB to show and killed the evaluator.
+    path = tmp_path / "trace.csv"
+    path.write_text("time_s,speed_kph\n" + rows)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CycleWarning)
+        with pytest.raises(InputError, match=re.escape(problem)) as caught:
+            load_cycle(path, dt_s=dt_s)
+    assert str(path) in str(caught.value)
+
+
+def test_a_shipped_cycle_resampled_past_its_motion_or_a_folder_is_bad_input(
+    tmp_path: Path,
+) -> None:
+    with pytest.raises(InputError, match="udds: the trace covers no distance at a 1e"):
+        load_cycle("udds", dt_s=1e6)
+    folder = tmp_path / "trace.csv"
+    folder.mkdir()
+    with pytest.raises(InputError, match="is a folder, not a cycle CSV file"):
+        load_cycle(folder)

@@ -78,6 +78,8 @@ def save_png(fig: Figure, path: str | os.PathLike[str]) -> Path:
         raise InputError(located(str(target), None, "its folder does not exist"))
     if target.is_dir():
         raise InputError(located(str(target), None, "is a folder; give a .png file name"))
+    if target.suffix.lower() != ".png":
+        raise InputError(located(str(target), None, "the plot is a PNG: give a .png file name"))
     tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
     try:
         fig.savefig(tmp, format="png", pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
@@ -85,7 +87,10 @@ def save_png(fig: Figure, path: str | os.PathLike[str]) -> Path:
     except OSError as error:
         raise InputError(located(str(target), None, f"cannot write: {error.strerror}")) from None
     finally:
-        tmp.unlink(missing_ok=True)
+        # Only what was written: unlinking on a read-only file system fails even for a
+        # file that is not there.
+        if tmp.exists():
+            tmp.unlink()
     return target
 
 

@@ -1,0 +1,82 @@
+"""Atomic output folders: what an interrupted or refused run leaves behind."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hevsize import outputs
+from hevsize.errors import InputError
+from hevsize.outputs import MARKER, atomic_output_dir, check_output_dir
+
+
+def test_the_working_folder_or_one_containing_it_is_never_an_output(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # `-o . --force` used to move the working folder away: "Device or resource busy" after
+    # the whole run, and an empty `..old-*` folder left behind.
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    for target in (".", "", str(work), str(tmp_path)):
+        with pytest.raises(InputError, match="working folder"):
+            check_output_dir(target, force=True)
+    check_output_dir("report", force=True)  # a folder of its own is fine
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["work"]
+
+
+def test_sigterm_while_writing_removes_the_staging_folder(tmp_path: Path) -> None:
+    # `timeout` sends SIGTERM: Python's default dies at once and left `.out.tmp-*` behind.
+    script = (
+        "import os, signal, sys, time\n"
+        "from hevsize.outputs import atomic_output_dir\n"
+        f"with atomic_output_dir({str(tmp_path / 'out')!r}) as staging:\n"
+        "    (staging / 'part.csv').write_text('half')\n"
+        "    os.kill(os.getpid(), signal.SIGTERM)\n"
+        "    time.sleep(30)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=60)
+    assert run.returncode == 128 + signal.SIGTERM, run.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_next_run_removes_what_a_killed_run_left(tmp_path: Path) -> None:
+    # SIGKILL cannot be caught: its staging folder stays until the next run into the same
+    # target, which removes it when its process is gone, and leaves a live run's alone.
+    dead = tmp_path / ".out.tmp-999999999-abc"  # above any pid_max, so no such process
+    live = tmp_path / f".out.tmp-{os.getpid()}-xyz"
+    for folder in (dead, live):
+        folder.mkdir()
+        (folder / "part.csv").write_text("half")
+    with atomic_output_dir(tmp_path / "out") as staging:
+        (staging / "report.md").write_text("whole")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [live.name, "out"]
+    assert (tmp_path / "out" / MARKER).exists()
+
+
+def test_a_failed_swap_keeps_the_old_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    target = tmp_path / "out"
+    with atomic_output_dir(target) as staging:
+        (staging / "report.md").write_text("first")
+    real_replace = os.replace
+    calls: list[str] = []
+
+    def failing(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> None:
+        calls.append(str(src))
+        if len(calls) == 2:  # the new folder into place
+            raise OSError(16, "Device or resource busy")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(outputs.os, "replace", failing)
+    with pytest.raises(InputError, match="cannot write"), atomic_output_dir(target) as staging:
+        (staging / "report.md").write_text("second")
+    monkeypatch.setattr(outputs.os, "replace", real_replace)
+    assert (target / "report.md").read_text() == "first"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
