@@ -9,7 +9,8 @@ Orchestration only (no equations): for each cycle,
   the previous one ended with, until a repetition reaches the charge-sustaining SOC (the
   transitional cycle of SAE J1711: the one in which the vehicle changes from charge-
   depleting to charge-sustaining operation); then one charge-sustaining run; the results
-  are utility-factor weighted (SAE J2841) by `hevsize.metrics.plugin_metrics`.
+  are utility-factor weighted (SAE J2841; UDDS and HWFET on its city and highway fleet
+  curves, `hevsize.metrics.cycle_uf_curve`) by `hevsize.metrics.plugin_metrics`.
 
 The fuel of a charge-sustaining run is corrected to zero net energy change
 (`reported_fuel_kg`).
@@ -33,6 +34,7 @@ from hevsize.metrics import (
     PluginMetrics,
     combined_metrics,
     cycle_metrics,
+    cycle_uf_curve,
     plugin_metrics,
 )
 from hevsize.vehicle import Architecture, Vehicle
@@ -159,7 +161,7 @@ def _cycle_energy(vehicle: Vehicle, name: str, strategy: str | StrategyParams) -
         cs_metrics,
         cd_results=cd_results,
         cd_metrics=cd_metrics,
-        plugin=plugin_metrics(cd_metrics, cs_metrics),
+        plugin=plugin_metrics(cd_metrics, cs_metrics, cycle_uf_curve(name)),
     )
 
 

@@ -70,6 +70,47 @@ def test_uf_values_to_six_decimals() -> None:
     np.testing.assert_allclose(uf, [0.396549, 0.617178, 0.743311], atol=1e-6)
 
 
+# City and highway fleet UFs (J2841 Table 5), 40 mi: x = 40/399 = 0.10025063,
+#  city    14.86x +2.965x^2 -84.05x^3 +153.7x^4 -43.59x^5 -96.94x^6 +14.47x^7 +91.70x^8
+#          -46.36x^9 = 1.48972431 +0.02979881 -0.08468354 +0.01552467 -0.00044139
+#          -0.00009841 +0.00000147 +0.00000094 -0.00000005 = 1.44982681 -> UF = 0.765389
+#  highway 4.8x +13x^2 -65x^3 +120x^4 -100x^5 +31x^6 = 0.48120301 +0.13065245 -0.06548995
+#          +0.01212075 -0.00101259 +0.00003147 = 0.55750513 -> UF = 0.427364
+# (the fleet curve at 40 mi, 0.617, lies between: the highway miles are the longer trips).
+UF_TABLE5_HAND = [
+    (
+        "city_fleet",
+        1.48972431
+        + 0.02979881
+        - 0.08468354
+        + 0.01552467
+        - 0.00044139
+        - 0.00009841
+        + 0.00000147
+        + 0.00000094
+        - 0.00000005,
+    ),
+    ("highway_fleet", 0.48120301 + 0.13065245 - 0.06548995 + 0.01212075 - 0.00101259 + 0.00003147),
+]
+
+
+@pytest.mark.parametrize(("curve", "exponent"), UF_TABLE5_HAND)
+def test_city_and_highway_fleet_uf_match_hand_calculation(curve: str, exponent: float) -> None:
+    expected = 1.0 - math.exp(-exponent)
+    assert float(utility_factor_frac(40.0 * MI, curve)) == pytest.approx(expected, abs=1e-6)
+
+
+def test_the_55_45_cycles_take_the_city_and_highway_curves() -> None:
+    from hevsize.metrics import cycle_uf_curve
+
+    assert [cycle_uf_curve(c) for c in ("udds", "HWFET", "us06", "wltc3b")] == [
+        "city_fleet",
+        "highway_fleet",
+        "fleet",
+        "fleet",
+    ]
+
+
 @pytest.mark.parametrize("curve", sorted(UF_CURVES))
 def test_uf_is_monotonic_and_saturates_at_one(curve: str) -> None:
     spec = UF_CURVES[curve]
@@ -85,7 +126,7 @@ def test_uf_is_monotonic_and_saturates_at_one(curve: str) -> None:
 def test_uf_rejects_negative_distance_and_unknown_curve() -> None:
     with pytest.raises(InputError, match="must be >= 0"):
         utility_factor_frac(-1.0)
-    with pytest.raises(InputError, match="known: fleet, mdiuf"):
+    with pytest.raises(InputError, match="known: city_fleet, fleet, highway_fleet, mdiuf"):
         utility_factor_frac(1.0, "city")
 
 

@@ -38,11 +38,13 @@ from hevsize.metrics.factors import (
     load_energy_factors,
 )
 from hevsize.metrics.plugin import (
+    CYCLE_UF_CURVES,
     UF_CURVES,
     ChargeDepletingRange,
     PluginMetrics,
     UtilityFactorCurve,
     charge_depleting_range,
+    cycle_uf_curve,
     plugin_metrics,
     uf_curve,
     uf_increments_frac,
@@ -52,6 +54,7 @@ from hevsize.metrics.plugin import (
 
 __all__ = [
     "CITY_WEIGHT_FRAC",
+    "CYCLE_UF_CURVES",
     "GASOLINE_GALLON_EQUIVALENT_J",
     "UF_CURVES",
     "ChargeDepletingRange",
@@ -65,6 +68,7 @@ __all__ = [
     "co2_g_per_km",
     "combined_metrics",
     "cycle_metrics",
+    "cycle_uf_curve",
     "default_energy_factors",
     "energy_wh_per_km",
     "factor_table",

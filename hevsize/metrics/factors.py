@@ -11,7 +11,7 @@ blend's LHV energy, computed from the volumetric recipe and the `Fuel` table:
     s_i = \\frac{x_i \\rho_i \\mathrm{LHV}_i}{\\sum_k x_k \\rho_k \\mathrm{LHV}_k}, \\qquad
     f_\\text{blend} = \\sum_i s_i f_i
 
-A factor the table leaves ``null`` (ethanol and biodiesel GHG, hence E10/E85/B20) is `None`
+A factor the table leaves ``null`` (biodiesel GHG, hence B20) is `None`
 here; the metrics that need it come out as NaN until a value is supplied through
 ``load_energy_factors(overrides=...)``, whose mapping mirrors the JSON layout, in the table's
 units::

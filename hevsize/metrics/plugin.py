@@ -18,8 +18,10 @@ Utility factor (SAE J2841)
 .. math:: UF(d) = 1 - \\exp\\Big(-\\sum_{j=1}^{J} C_j \\big(d / ND\\big)^j\\Big)
 
 Fleet UF (FUF, J2841 Table 2): :math:`ND` = 399.9 mi, :math:`C` = 10.52, −7.282, −26.37,
-79.08, −77.36, 26.07. The fits are used for :math:`d/ND \\le 2`, where both shipped curves
-rise monotonically to 1 within double precision; beyond it UF = 1 exactly (no overflow).
+79.08, −77.36, 26.07. City and highway fleet UFs for a 55/45 city/highway weighting (J2841
+Table 5, `CYCLE_UF_CURVES`: UDDS and HWFET; other cycles take the FUF). The fits are used
+for :math:`d/ND \\le 2` (the city fit up to 1, where it stops rising), where they rise
+monotonically to 1 within double precision; beyond it UF = 1 exactly (no overflow).
 
 Cycle-specific UF weighting (SAE J1711)
 ---------------------------------------
@@ -36,10 +38,11 @@ is the CS result; when UF(:math:`R_{cdc}`) → 1 it is the UF-weighted CD result
 References
 ----------
 .. [1] SAE J2841 (2010-09), *Utility Factor Definitions for Plug-In Hybrid Electric
-   Vehicles Using Travel Survey Data*, Table 2 (FUF and MDIUF fits), doi:10.4271/J2841_201009.
-   Coefficients as also transcribed in U.S. EPA OMEGA, ``omega_model/policy/
-   utility_factors.py`` (``FUF``, ``labelUF``), which uses ND = 399 mi (FUF) and 400 mi
-   (MDIUF) and clips d/ND at 2.
+   Vehicles Using Travel Survey Data*, Table 2 (FUF and MDIUF fits) and Table 5 (city and
+   highway FUF), doi:10.4271/J2841_201009. Coefficients as also transcribed in U.S. EPA
+   OMEGA, ``omega_model/policy/utility_factors.py`` (``FUF``, ``labelUF``, ``cityFUF``,
+   ``highwayFUF``), which uses ND = 399 mi (FUF, city, highway) and 400 mi (MDIUF) and
+   clips d/ND at 2.
 .. [2] SAE J1711 (2010-06), *Recommended Practice for Measuring the Exhaust Emissions and
    Fuel Economy of Hybrid-Electric Vehicles, Including Plug-in Hybrid Vehicles*:
    charge-depleting cycle range, transitional cycle, cycle-specific UF weighting.
@@ -101,7 +104,34 @@ UF_CURVES: dict[str, UtilityFactorCurve] = {
         "SAE J2841 (2010-09) Table 2, multi-day individual UF (MDIUF, the EPA label UF), "
         "ND = 400 mi as in EPA OMEGA labelUF",
     ),
+    # The fleet UF split into city and highway driving for a 55/45 city/highway weighting
+    # (J2841 Table 5). The city fit turns down beyond d/ND = 1.036 (UF 0.99887) and
+    # diverges by 2, so it is used up to d = ND only (UF 0.99883 there, 1 beyond).
+    "city_fleet": UtilityFactorCurve(
+        "city_fleet",
+        399.0 * MILE_TO_M,
+        (14.86, 2.965, -84.05, 153.7, -43.59, -96.94, 14.47, 91.70, -46.36),
+        1.0,
+        "SAE J2841 (2010-09) Table 5, city fleet UF (55/45 city/highway split), ND = 399 mi "
+        "as in EPA OMEGA cityFUF",
+    ),
+    "highway_fleet": UtilityFactorCurve(
+        "highway_fleet",
+        399.0 * MILE_TO_M,
+        (4.8, 13.0, -65.0, 120.0, -100.0, 31.0),
+        2.0,
+        "SAE J2841 (2010-09) Table 5, highway fleet UF (55/45 city/highway split), "
+        "ND = 399 mi as in EPA OMEGA highwayFUF",
+    ),
 }
+#: The curve each cycle's charge-depleting runs are weighted with: the city and highway
+#: fleet curves for the cycles of the 55/45 combination, the fleet UF for any other.
+CYCLE_UF_CURVES: dict[str, str] = {"udds": "city_fleet", "hwfet": "highway_fleet"}
+
+
+def cycle_uf_curve(cycle_name: str) -> str:
+    """The utility-factor curve for the charge-depleting runs of `cycle_name`."""
+    return CYCLE_UF_CURVES.get(cycle_name.lower(), "fleet")
 
 
 def uf_curve(name: str) -> UtilityFactorCurve:

@@ -22,7 +22,12 @@ from hevsize.cycles import Cycle, load_cycle
 from hevsize.energy import reported_fuel_kg, uses_corrected_fuel
 from hevsize.evaluator import CycleResult, evaluate
 from hevsize.evaluator.strategies import StrategyParams, configured
-from hevsize.metrics import fuel_energy_j, utility_factor_frac, weighted_per_distance
+from hevsize.metrics import (
+    cycle_uf_curve,
+    fuel_energy_j,
+    utility_factor_frac,
+    weighted_per_distance,
+)
 from hevsize.roadload import Glider, wheel_demand, wheel_energy_summary
 from hevsize.sizing.targets import COMBINED_CYCLE, DesignOptions
 from hevsize.vehicle import Architecture, Vehicle
@@ -217,7 +222,7 @@ def _one_cycle(vehicle: Vehicle, cycle: str, strategy: Strategy) -> Consumption:
     cd = _run(vehicle, cycle, "ev", strategy)
     fuel_cd, energy_cd = _figures(vehicle, cd, grid=True)
     cd_range = vehicle.battery.usable_energy_j / max(cd.battery_dc_energy_j / cd.distance_m, 1e-9)
-    uf = float(utility_factor_frac(cd_range))
+    uf = float(utility_factor_frac(cd_range, cycle_uf_curve(cycle)))
     return Consumption(
         uf * fuel_cd + (1.0 - uf) * fuel_cs,
         uf * energy_cd + (1.0 - uf) * energy_cs,
