@@ -58,8 +58,10 @@ GALLON_US_TO_L: float = 3.785411784
 PERCENT_TO_FRAC: float = 0.01
 
 # --- thermodynamic reference state -------------------------------------------------------
-#: Specific gas constant of dry air [J/(kg K)] (R / M_air with M_air = 28.9647 g/mol,
-#: U.S. Standard Atmosphere 1976, NOAA-S/T 76-1562).
+#: Specific gas constant of dry air [J/(kg K)]: R* / M with R* = 8.31432 J/(mol K) and
+#: M = 28.96442 g/mol (ISO 2533:1975 Standard Atmosphere, as ICAO Doc 7488). The U.S.
+#: Standard Atmosphere 1976 (NOAA-S/T 76-1562) takes the same R* with M0 = 28.9644 g/mol,
+#: 287.0531: 7e-7 apart, far below any road-load effect.
 R_DRY_AIR_J_PER_KG_K: float = 287.05287
 #: 0 degC in K (exact).
 CELSIUS_ZERO_K: float = 273.15

@@ -247,9 +247,7 @@ def _refinement(outcome: DesignOutcome) -> str:
     )
     return (
         "Refinement (docs/sizing.md): each size scaled until its targets hold with their "
-        "margin, the whole design verified again at every trial.\n\n"
-        + markdown_table(frame)
-        + "\n"
+        "margin, the whole design verified again at every trial.\n\n" + markdown_table(frame) + "\n"
     )
 
 
