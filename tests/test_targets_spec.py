@@ -211,3 +211,20 @@ def test_a_vehicle_file_is_named_as_such() -> None:
     assert error.value.problems == (
         f"{path}: this is a vehicle file; use `hevsize evaluate`, `performance` or `design`",
     )
+
+
+def test_a_diesel_engine_map_burns_diesel_unless_told_otherwise(tmp_path: Path) -> None:
+    # The default fuel was E10 whatever the map: a diesel map then gave the verdict
+    # "infeasible" from deep in the sizing instead of a bad-input line.
+    data = yaml.safe_load((SPECS / "targets_p2_hybrid_sedan.yaml").read_text())
+    data["design"] = {"engine_map": "ci67"}
+    path = tmp_path / "diesel.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert load_targets_file(path).to_design_targets().options.fuel_name == "diesel_ulsd"
+    data["design"] = {"engine_map": "si95"}
+    path.write_text(yaml.safe_dump(data))
+    assert load_targets_file(path).to_design_targets().options.fuel_name == "gasoline_e10"
+    data["design"] = {"engine_map": "ci67", "fuel": "gasoline_e10"}
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(InputError, match="design: fuel 'gasoline_e10' does not suit engine_map"):
+        load_targets_file(path)

@@ -17,6 +17,7 @@ from typing import Literal, Self
 from pydantic import Field, field_validator, model_validator
 
 from hevsize import units
+from hevsize.components import maps
 from hevsize.components.masses import (
     BatteryMassModel,
     EngineMassModel,
@@ -36,7 +37,7 @@ from hevsize.spec.vehicle import (
     VehicleFile,
     shipped_map,
 )
-from hevsize.vehicle import Architecture, Traction
+from hevsize.vehicle import FUEL_FAMILIES, Architecture, Traction
 
 #: Architecture names of a targets file → (architecture, plug-in).
 ARCHITECTURES: dict[str, tuple[Architecture, bool]] = {
@@ -283,7 +284,18 @@ class DesignSpec(EnergyManagementSpec):
     shift_time_s: float = Field(default=0.3, ge=0, lt=3)
     margins_pct: dict[str, float] = Field(default_factory=dict)
     specific_masses: SpecificMassSpec = Field(default_factory=SpecificMassSpec)
-    fuel: Literal["gasoline_e0", "gasoline_e10", "e85", "diesel_ulsd", "b20"] = "gasoline_e10"
+    fuel: Literal["gasoline_e0", "gasoline_e10", "e85", "diesel_ulsd", "b20"] | None = Field(
+        default=None,
+        description="Fuel burned; default E10 (US pump gasoline) for a gasoline engine map, "
+        "the map's own test fuel for another (a diesel map burns diesel).",
+    )
+
+    def fuel_name(self) -> str:
+        """The fuel burned: as given, else E10 for a gasoline map, else the map's fuel."""
+        if self.fuel is not None:
+            return self.fuel
+        map_fuel = _map_fuel(self.engine_map)
+        return "gasoline_e10" if map_fuel in FUEL_FAMILIES["spark_ignition"] else map_fuel
 
     @field_validator("engine_map")
     @classmethod
@@ -317,7 +329,20 @@ class DesignSpec(EnergyManagementSpec):
             0 <= self.soc_window_pct[0] < self.soc_window_pct[1] <= 100
         ):
             raise ValueError("soc_window_pct must be (low, high) with 0 <= low < high <= 100")
+        map_fuel = _map_fuel(self.engine_map)
+        if self.fuel is not None and not any(
+            {map_fuel, self.fuel} <= names for names in FUEL_FAMILIES.values()
+        ):
+            raise ValueError(
+                f"fuel {self.fuel!r} does not suit engine_map {self.engine_map!r} "
+                f"(measured on {map_fuel})"
+            )
         return self
+
+
+def _map_fuel(engine_map: str) -> str:
+    """The fuel a shipped engine map was measured on."""
+    return str(maps.map_info(engine_map, kind="engine").metadata["fuel"])
 
 
 class TargetsFile(StrictModel):
@@ -431,7 +456,7 @@ class TargetsFile(StrictModel):
                 d.specific_masses.battery_base_kg is None
                 and d.specific_masses.battery_kg_per_kwh is None
             ),
-            fuel_name=d.fuel,
+            fuel_name=d.fuel_name(),
             aux=self.aux.build(),
             strategy=d.strategy,
             min_engine_on_s=d.min_engine_on_s,
