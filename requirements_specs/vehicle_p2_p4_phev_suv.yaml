@@ -1,5 +1,11 @@
 # The plug-in variant of the P2 + P4 AWD hybrid SUV: same powertrain with an 18 kWh
 # NMC pack; charge-depleting, then charge-sustaining operation.
+# A *blended* plug-in: lgm50 is an energy cell rated 7.3 A continuous discharge, 3.4 A
+# charge (LG Chem product specification), so this 97s10p pack gives about 25 kW and takes
+# about 11-13 kW, far less than its 40 + 80 kW machines. The engine joins above that even
+# while depleting (at t = 26 s on UDDS; 81 s of engine-on reason `demand` in the first
+# repetition) and braking recovers less. A power cell, or more strings, makes it an
+# all-electric-range plug-in.
 name: P2+P4 AWD plug-in hybrid SUV
 architecture: p2_p4
 plug_in: true
