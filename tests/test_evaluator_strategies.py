@@ -169,3 +169,43 @@ def test_fixed_equivalence_factor_zero_is_used() -> None:
         strategy=EcmsParams(equivalence_factor=0.0, adaptive_gain_p=1.0),
     )
     assert free.equivalence_factor == 0.0
+
+
+SHIPPED_HYBRIDS = ("p2_mild48_compact", "series_compact", "p2_p4_hybrid_suv")
+
+
+@pytest.mark.parametrize("name", SHIPPED_HYBRIDS)
+def test_rule_based_keeps_the_shipped_hybrids_inside_their_soc_window(name: str) -> None:
+    # The limit repair used to swap the rules' engine-on charging points for engine-off
+    # ones (the least fuel within the charge limit) and the rules steered by a SOC that
+    # ignored the battery limits: the 48 V mild hybrid ended HWFET at SOC 0.10 (window
+    # 0.30-0.80), the series compact at 0.15, the P2+P4 SUV fell to 0.18 on US06.
+    from hevsize import api
+
+    vehicle = api.load_vehicle(
+        Path(__file__).resolve().parents[1] / "requirements_specs" / f"vehicle_{name}.yaml"
+    )
+    for cycle in ("udds", "hwfet", "us06", "wltc3b"):
+        result = evaluate(vehicle, load_cycle(cycle), strategy="rule_based")
+        assert result.soc_in_window, (cycle, result.soc_min_frac, result.soc_max_frac)
+        # Within 2 % NEC: the rules' threshold search reaches 1 % on 10 of these 12 runs;
+        # on HWFET the engine band's surplus charges the mild hybrid and series car
+        # whatever the thresholds (-1.2 %, +1.1 %).
+        assert abs(result.nec_frac) <= 0.02, (cycle, result.nec_frac)
+
+
+def test_rule_based_series_charging_of_a_p2_p4_charges() -> None:
+    # Series charging at its fixed generator point discharged the pack whenever the rear
+    # machine needed more than the generator gave (+30.6 kW on US06, labelled 'charging');
+    # where it would, the rules now charge in parallel.
+    from hevsize import api
+    from hevsize.evaluator.points import Mode
+
+    suv = api.load_vehicle(
+        Path(__file__).resolve().parents[1] / "requirements_specs" / "vehicle_p2_p4_hybrid_suv.yaml"
+    )
+    result = evaluate(suv, load_cycle("us06"), strategy="rule_based")
+    series = (result.steps["mode"] == Mode.series) & (result.steps["speed_m_per_s"] > 0.0)
+    assert series.any()  # still where it charges and meets the demand
+    assert np.all(result.steps["battery_power_w"][series] < 0.0)
+    assert result.unmet.energy_j == 0.0  # was 270 kJ, 22 of 23 steps series launches

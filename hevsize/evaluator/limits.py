@@ -37,7 +37,7 @@ from hevsize.evaluator.candidates import (
     traction_blocks,
 )
 from hevsize.evaluator.paths import FloatArray, Powertrain, Steps
-from hevsize.evaluator.points import Mode, OperatingPoints, scatter_points
+from hevsize.evaluator.points import DEFICIT_THRESHOLD_W, Mode, OperatingPoints, scatter_points
 
 IntArray = NDArray[np.intp]
 
@@ -146,7 +146,7 @@ def enforce_battery_limits(
             rows = np.union1d(traction, charging)
             lo = pack.max_charge_power_w(soc[rows]) - start_w[rows]
             hi = pack.max_discharge_power_w(soc[rows]) - start_w[rows]
-            repair = _fresh_candidates(pt, steps, rows, lo, hi)
+            repair = _fresh_candidates(pt, steps, rows, lo, hi, points["engine_on"][rows])
         if repair is not None and traction.size:
             limit = pack.max_discharge_power_w(soc[traction])
             new = _bisect_traction(repair.rescale, traction, limit, start_w[traction])
@@ -235,22 +235,41 @@ def _fresh_standstill(pt: Powertrain, steps: Steps, rows: IntArray) -> Repair:
 
 
 def _fresh_candidates(
-    pt: Powertrain, steps: Steps, rows: IntArray, lo_w: FloatArray, hi_w: FloatArray
+    pt: Powertrain,
+    steps: Steps,
+    rows: IntArray,
+    lo_w: FloatArray,
+    hi_w: FloatArray,
+    engine_on: NDArray[np.bool_],
 ) -> Repair:
-    """`Repair` over the traction candidates of steps `rows`, each step's candidate the one
-    of least deficit penalty plus fuel power with terminal power in ``[lo_w, hi_w]``, else
-    the one drawing least (to be scaled down)."""
+    """`Repair` over the traction candidates of steps `rows` for a strategy without
+    candidates of its own (rule-based), keeping its engine state `engine_on` where it can.
+
+    Over the discharge limit: the candidate of least deficit penalty plus fuel power with
+    terminal power in ``[lo_w, hi_w]`` (with the engine state the rules chose where one
+    such meets the demand), else the one drawing least (to be scaled down). Over the
+    charge limit: `candidate_rescale`'s candidate charging closest to the limit, with the
+    rules' engine state. The penalty of
+    that choice is the deficit's alone: with the fuel power in it, an engine-off point
+    drawing from the battery beat every engine point charging a little less, and the
+    repair drained the pack the rules meant to charge (48 V mild hybrid, HWFET: SOC 0.55
+    to 0.10, the engine switched off on 113 steps)."""
     s = steps.subset(rows, column=False)
     found = BlockCandidates.build(pt, s, traction_blocks(pt, CandidateGrid()))
     power = found["battery_power_w"]
-    within = found["feasible"] & (power >= lo_w[:, np.newaxis]) & (power <= hi_w[:, np.newaxis])
+    feasible = found["feasible"]
+    within = feasible & (power >= lo_w[:, np.newaxis]) & (power <= hi_w[:, np.newaxis])
     fuel_w = found["fuel_rate_g_per_s"] * 1e-3 * pt.vehicle.fuel.lhv_j_per_kg
-    cost = DEFICIT_PENALTY * found["deficit_force_n"] * s.speed_m_per_s[:, np.newaxis] + fuel_w
-    best = np.argmin(np.where(within, cost, np.inf), axis=1)
-    least = np.argmin(np.where(found["feasible"], power, np.inf), axis=1)
+    deficit_w = DEFICIT_PENALTY * found["deficit_force_n"] * s.speed_m_per_s[:, np.newaxis]
+    # The rules' engine state where a candidate with it meets the demand within the limits
+    # (an engine kept off at a discharge limit would leave a deficit: the engine starts).
+    meets = deficit_w <= DEFICIT_PENALTY * DEFICIT_THRESHOLD_W
+    same = within & meets & (np.asarray(found["engine_on"]) == engine_on[:, np.newaxis])
+    pool = np.where(np.any(same, axis=1)[:, np.newaxis], same, within)
+    best = np.argmin(np.where(pool, deficit_w + fuel_w, np.inf), axis=1)
+    least = np.argmin(np.where(feasible, power, np.inf), axis=1)
     choice = np.where(np.any(within, axis=1), best, least)
     zero = np.zeros_like(power)
-    c = CandidateSet(
-        rows, found, fuel_w, ReferenceBattery(zero, zero, found["feasible"]), cost, s.dt_s
-    )
-    return candidate_rescale([c], [choice])
+    penalty = deficit_w + np.where(feasible, 0.0, INFEASIBLE_COST_W)
+    c = CandidateSet(rows, found, fuel_w, ReferenceBattery(zero, zero, feasible), penalty, s.dt_s)
+    return candidate_rescale([c], [choice], keep_engine=True)

@@ -52,6 +52,11 @@ class PackTable:
     r_chg_ohm: FloatArray
     capacity_c: FloatArray
     coulombic_frac: FloatArray
+    #: Pack current limits [A] (inf: none) and terminal-voltage limits [V], per design.
+    max_discharge_a: FloatArray
+    max_charge_a: FloatArray
+    min_voltage_v: FloatArray
+    max_voltage_v: FloatArray
 
     @classmethod
     def from_packs(cls, packs: list[BatteryPack]) -> PackTable:
@@ -64,6 +69,12 @@ class PackTable:
             r_chg_ohm=np.stack([p.resistance_ohm(grid, True) for p in packs]),
             capacity_c=np.array([AH_TO_C * p.capacity_ah for p in packs]),
             coulombic_frac=np.array([p.cell.coulombic_efficiency_frac for p in packs]),
+            max_discharge_a=np.array(
+                [p.cell.max_discharge_current_a * p.n_parallel for p in packs]
+            ),
+            max_charge_a=np.array([p.cell.max_charge_current_a * p.n_parallel for p in packs]),
+            min_voltage_v=np.array([p.cell.min_voltage_v * p.n_series for p in packs]),
+            max_voltage_v=np.array([p.cell.max_voltage_v * p.n_series for p in packs]),
         )
 
     def soc_change(self, power_w: FloatArray, soc: FloatArray, dt_s: float) -> FloatArray:
@@ -256,7 +267,7 @@ def _rule_machine(
         option = (1 if latch else 2 + _count_below(breakpoints, soc)) if on else 0
         out.append(option)
         reasons.append(_rule_reason(on, must, want, latch, below, ev_allowed[t]))
-        soc = soc + pack.soc_change(power[t][option], soc, dt)
+        soc = soc + pack.soc_change(pack.within_limits(power[t][option], soc), soc, dt)
     return out, reasons
 
 
@@ -293,6 +304,10 @@ class _PackCurves:
     r_chg_ohm: list[float]
     capacity_c: float
     coulombic_frac: float
+    max_discharge_a: float
+    max_charge_a: float
+    min_voltage_v: float
+    max_voltage_v: float
 
     @classmethod
     def of(cls, table: PackTable, d: int) -> _PackCurves:
@@ -304,7 +319,29 @@ class _PackCurves:
             table.r_chg_ohm[d].tolist(),
             float(table.capacity_c[d]),
             float(table.coulombic_frac[d]),
+            float(table.max_discharge_a[d]),
+            float(table.max_charge_a[d]),
+            float(table.min_voltage_v[d]),
+            float(table.max_voltage_v[d]),
         )
+
+    def within_limits(self, power_w: float, soc: float) -> float:
+        """`power_w` clipped to ``[max_charge_power_w(soc), max_discharge_power_w(soc)]``
+        of `BatteryPack` (its expressions on this table's Voc and R): the terminal power
+        the battery limits leave a step, which `limits.enforce_battery_limits` then gives
+        the chosen point, so that the rules steer by the SOC the pack will have."""
+        grid = self.soc_grid
+        i = min(max(bisect.bisect_right(grid, soc) - 1, 0), len(grid) - 2)
+        w = min(max((soc - grid[i]) / (grid[i + 1] - grid[i]), 0.0), 1.0)
+        voc = (1 - w) * self.voc_v[i] + w * self.voc_v[i + 1]
+        if power_w >= 0.0:
+            r = (1 - w) * self.r_dis_ohm[i] + w * self.r_dis_ohm[i + 1]
+            i_max = min(self.max_discharge_a, (voc - self.min_voltage_v) / r, voc / (2 * r))
+            current = max(i_max, 0.0)
+            return min(power_w, voc * current - r * current**2)
+        r = (1 - w) * self.r_chg_ohm[i] + w * self.r_chg_ohm[i + 1]
+        current = max(min(self.max_charge_a, (self.max_voltage_v - voc) / r), 0.0)
+        return max(power_w, -(voc * current + r * current**2))
 
     def soc_change(self, power_w: float, soc: float, dt_s: float) -> float:
         """`PackTable.soc_change` of this design: each expression as there, in the same

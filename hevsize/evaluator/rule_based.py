@@ -178,11 +178,26 @@ def _engine_option(
 
 
 def _charge_option(pt: Powertrain, s: Steps, params: RuleBasedParams) -> OperatingPoints:
-    """Series charging (P4 propels), or P4 through-the-road charging, or parallel."""
+    """Series charging (P4 propels), or P4 through-the-road charging, or parallel.
+
+    Where the engine can also drive the wheels (P2 + P4), series charging is taken only on
+    the steps where it charges and meets the demand; elsewhere the parallel charging point.
+    Series charging at a fixed generator point discharges the pack whenever the rear
+    machine needs more than the generator gives: latched on a low SOC, the rules then
+    drained it further (P2 + P4 SUV on US06: SOC 0.18, under the window's 0.20, and 22 of
+    its 23 steps of unmet demand series launches).
+    """
     if pt.generator is not None and (pt.vehicle.rear_axle or pt.vehicle.front_axle):
         share = 1.0 if pt.arch is Architecture.series and pt.vehicle.rear_axle is None else 0.0
-        return series_block(pt, s, share, params.series_point).take(
+        series = series_block(pt, s, share, params.series_point).take(
             np.zeros(s.force_n.shape[0], np.intp)
+        )
+        if not pt.arch.engine_drives_wheels:
+            return series
+        parallel = _engine_option(pt, s, 0.0, (params.engine_band_frac[1], 1.0))
+        charges = (series["battery_power_w"] < 0.0) & meets_demand(series, s.speed_m_per_s[:, 0])
+        return OperatingPoints(
+            {n: np.where(charges, series[n], parallel[n]) for n in parallel.arrays}
         )
     if pt.arch is Architecture.p4:
         return _engine_option(pt, s, -params.through_road_charge_share_frac, (0.0, 1.0))
