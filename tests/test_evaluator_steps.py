@@ -184,18 +184,22 @@ def test_conventional_braking_step_in_overrun_with_fuel_cut() -> None:
     # 200 N of braking at 15 m/s: wheel 15/0.3 = 50 rad/s, -60 N m. Highest gear in the
     # running range: 4th, 4 x 50 = 200 rad/s (84-628 rad/s). Overrun through the gearbox
     # T_in = T_w eta / i = -60 x 0.95 / 4 = -14.25 N m; the accessories take aux/200 more,
-    # T_e = -14.25 + aux/200 > T_ct(200) = -35.2 N m: the engine absorbs it all, fuel cut.
+    # T_e = -14.25 + aux/200 > T_ct(200) = -35.2 N m: the engine absorbs it all, with less
+    # drag than closed throttle: fuelled along the Willans line, m_f(0) (1 - T_e / T_ct).
+    t_ct = float(car.engine.closed_throttle_torque_n_m(200.0))
+    t_e = -14.25 + aux_w / 200.0
+    fuel_zero = float(car.engine.fuel_rate_g_per_s(200.0, 0.0)[0])
     p = braking_block(pt, one_step(-200.0, 15.0), 0.0, True)
     assert p["gear"][0] == 4 and p["engine_speed_rad_per_s"][0] == pytest.approx(200.0)
-    assert p["engine_torque_n_m"][0] == pytest.approx(-14.25 + aux_w / 200.0, rel=1e-12)
-    assert p["fuel_rate_g_per_s"][0] == 0.0 and p["feasible"][0]
+    assert p["engine_torque_n_m"][0] == pytest.approx(t_e, rel=1e-12)
+    assert p["fuel_rate_g_per_s"][0] == pytest.approx(fuel_zero * (1 - t_e / t_ct), rel=1e-12)
+    assert 0.0 < p["fuel_rate_g_per_s"][0] < fuel_zero and p["feasible"][0]
     assert p["friction_brake_force_n"][0] == pytest.approx(0.0, abs=1e-9)
     # Gearbox loss P_in - P_out = -14.25 x 200 + 60 x 50 = 150 W.
     assert p["gearbox_loss_w"][0] == pytest.approx(150.0, rel=1e-9)
     # 3000 N: T_in would be -900 x 0.95 / 4 = -213.75 N m, beyond closed throttle. The
-    # engine holds T_e = T_ct(200), its clutch T_ct - aux/200; the wheels see that times
-    # i / eta, and the friction brakes the rest.
-    t_ct = float(car.engine.closed_throttle_torque_n_m(200.0))
+    # engine holds T_e = T_ct(200), its clutch T_ct - aux/200, fuel cut; the wheels see
+    # that times i / eta, and the friction brakes the rest.
     p = braking_block(pt, one_step(-3000.0, 15.0), 0.0, True)
     assert p["engine_torque_n_m"][0] == pytest.approx(t_ct, rel=1e-12)
     engine_force = (t_ct - aux_w / 200.0) * 4.0 / 0.95 / 0.3
@@ -226,10 +230,15 @@ def test_a_conventional_burns_fuel_braking_only_where_no_gear_keeps_its_engine_r
         coupled = braking & (steps["gear"] > 0)
         wheel = steps["speed_m_per_s"] / GLIDER.tyre_radius_m
         assert np.array_equal(steps["gear"][braking], overrun_gear(Powertrain(car), wheel[braking]))
-        # Overrun (T_e < 0): fuel cut; the engine is fuelled only where it has to idle or
-        # where the deceleration is gentler than its accessories' torque (T_e >= 0).
-        cut = coupled & (steps["engine_torque_n_m"] < 0.0)
-        assert np.all(steps["fuel_rate_g_per_s"][cut] == 0.0) and cut.sum() > 100
-        assert np.all(steps["fuel_rate_g_per_s"][braking & ~coupled] > 0.0)
+        # At closed throttle the fuel is cut; above it (gentler braking) the engine is
+        # fuelled, less than at zero torque; decoupled it idles.
+        t_e, fuel = steps["engine_torque_n_m"], steps["fuel_rate_g_per_s"]
+        t_ct = car.engine.closed_throttle_torque_n_m(steps["engine_speed_rad_per_s"])
+        cut = coupled & (t_e == t_ct)
+        assert np.all(fuel[cut] == 0.0) and cut.sum() > 100
+        partial = coupled & (t_e > t_ct) & (t_e < 0.0)
+        zero_torque, _ = car.engine.fuel_rate_g_per_s(steps["engine_speed_rad_per_s"], 0.0)
+        assert np.all((fuel[partial] > 0.0) & (fuel[partial] < zero_torque[partial]))
+        assert np.all(fuel[braking & ~coupled] > 0.0)
         assert abs(result.audit.relative_residual) <= 1e-9
         assert result.regen_recovered_frac == 0.0  # engine braking is not recovery

@@ -445,9 +445,10 @@ def _overrun_fields(pt: Powertrain, s: Steps, idle: dict[str, Any]) -> dict[str,
 
     In the highest gear that keeps the engine inside its running range (`overrun_gear`),
     the engine absorbs the braking torque down to its closed-throttle torque plus its
-    accessories' (brake torque ``T_e = T_in + T_aux`` with ``T_e >= T_ct``); at
-    ``T_e < 0`` the engine map's overrun fuel cut applies (fuel 0, `EngineMap`), at small
-    decelerations ``T_e >= 0`` and the engine is fuelled for what its accessories need.
+    accessories' (brake torque ``T_e = T_in + T_aux`` with ``T_e >= T_ct``). At
+    ``T_e = T_ct`` the fuel is cut (the map's overrun, `EngineMap`); less drag needs a
+    partly open throttle, fuelled along the Willans line between none at ``T_ct`` and the
+    map's zero-torque flow at 0; at ``T_e >= 0`` (small decelerations) the map's fuel.
     The friction brakes take the rest. Through the gearbox in overrun
     ``T_in = T_w eta / i + T_spin`` (`Gearbox.input_torque_n_m`), so the wheel torque of a
     clutch torque is ``T_w = (T_in - T_spin) i / eta``: the demanded wheel torque less the
@@ -469,10 +470,18 @@ def _overrun_fields(pt: Powertrain, s: Steps, idle: dict[str, Any]) -> dict[str,
     t_aux = np.where(w_e > 0.0, pt.engine_aux_power_w() / w_e, 0.0)
     t_demand = gb.input_torque_n_m(wheel_torque, w, g)
     # The bound on T_e itself (not on T_in), so that T_e >= T_ct holds to the last bit.
-    t_e = np.maximum(t_demand + t_aux, eng.closed_throttle_torque_n_m(w_e))
+    t_ct = eng.closed_throttle_torque_n_m(w_e)  # < 0 inside the running range
+    t_e = np.maximum(t_demand + t_aux, t_ct)
     t_clutch = t_e - t_aux
     delivered = wheel_torque + (t_clutch - t_demand) * gb.total_ratio(g) / gb.efficiency_frac
     fuel, ok = eng.fuel_rate_g_per_s(w_e, t_e)
+    # Less drag than closed throttle needs a partly open throttle and some fuel: along the
+    # Willans line (fuel affine in brake torque at a speed; Guzzella & Sciarretta 2013,
+    # ch. 3) from the map's zero-torque flow at T = 0 to none at T = T_ct, the fuel cut.
+    fuel_zero, _ = eng.fuel_rate_g_per_s(w_e, np.zeros_like(w_e))
+    partial = (t_e < 0.0) & (t_ct < 0.0)
+    fraction = np.where(partial, 1.0 - t_e / np.where(t_ct < 0.0, t_ct, -1.0), 0.0)
+    fuel = np.where(partial, fuel_zero * fraction, fuel)
     part = {
         "engine_speed_rad_per_s": w_e,
         "engine_torque_n_m": t_e,
