@@ -209,3 +209,17 @@ def test_rule_based_series_charging_of_a_p2_p4_charges() -> None:
     assert series.any()  # still where it charges and meets the demand
     assert np.all(result.steps["battery_power_w"][series] < 0.0)
     assert result.unmet.energy_j == 0.0  # was 270 kJ, 22 of 23 steps series launches
+
+
+@pytest.mark.parametrize("arch", ["mild48", "p2_p4", "series"])
+def test_series_charge_points_lie_inside_the_generator_envelope(arch: str) -> None:
+    # Under the engine's WOT only, the mild hybrid's first point asked its P2 for 64.5 N m
+    # at 83.8 rad/s against a 41.65 N m generating limit (0.45 x 12 kW / 83.78 rad/s).
+    from hevsize.evaluator.paths import Powertrain
+
+    pt = Powertrain(vehicle(arch))
+    assert pt.generator is not None
+    machine, ratio = pt.generator
+    speed, torque = pt.series_operating_points
+    assert np.all(torque / ratio <= -machine.max_gen_torque_n_m(ratio * speed))
+    assert np.all(torque <= pt.engine.max_torque_n_m(speed))

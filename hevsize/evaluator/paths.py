@@ -178,15 +178,18 @@ def efficient_points(
 
     For each power ``P_k = level_k * cap_w`` (`SERIES_POWER_LEVELS_FRAC`) the speed on a
     grid of 64 running speeds (and within the generator's speed range) whose torque
-    ``P_k / w`` lies under WOT and has the least BSFC: the engine's optimal operating line
-    (Guzzella & Sciarretta, *Vehicle Propulsion Systems*, 3rd ed., 2013, sec. 7.3).
+    ``P_k / w`` lies under WOT and within the generator's generating torque at ``ratio w``,
+    and has the least BSFC: the engine's optimal operating line (Guzzella & Sciarretta,
+    *Vehicle Propulsion Systems*, 3rd ed., 2013, sec. 7.3). (Under WOT only, a small P2
+    was asked for 155 % of its generating torque at idle speed.)
     """
     top = min(engine.max_speed_rad_per_s, machine.max_speed_rad_per_s / ratio)
     speed = np.linspace(engine.min_speed_rad_per_s, top, 64)[:, np.newaxis]
     power = np.asarray(SERIES_POWER_LEVELS_FRAC) * cap_w
     torque = power / speed
     bsfc = engine.bsfc_g_per_kwh(speed, torque)
-    bsfc = np.where(torque <= engine.max_torque_n_m(speed), bsfc, np.nan)
+    generating = torque / ratio <= -machine.max_gen_torque_n_m(ratio * speed)
+    bsfc = np.where((torque <= engine.max_torque_n_m(speed)) & generating, bsfc, np.nan)
     best = np.nanargmin(np.where(np.isnan(bsfc), np.inf, bsfc), axis=0)
     columns = np.arange(power.size)
     return speed[best, 0], torque[best, columns]
