@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from itertools import pairwise
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -119,6 +121,50 @@ def test_traction_limited_launch_matches_gillespie_fwd() -> None:
     assert bool(point.traction_limited)
     assert float(point.force_n) == pytest.approx(6_712.7, abs=0.1)
     assert float(point.rear_force_n) == 0.0
+
+
+def test_the_grip_limit_bounds_the_contact_force_not_what_spins_the_machine() -> None:
+    # Front drive, huge torque, a machine of inertia J through i = 9: at the grip limit the
+    # contact force is still mu m g (b/L)/(1 + mu h/L) = 6712.7 N (weight transfer from the
+    # body's m a), so a = 6712.7/1500 = 4.475 m/s^2; the machine gives that plus what spins
+    # itself up, J i^2 / r^2 a = 0.05 x 81 / 0.09 x 4.475 = 201.4 N. Bounding the machine's
+    # force by the grip instead gave a = 6712.7 / (1500 + 45) (and a bigger engine, whose
+    # inertia grows with power, a slower launch).
+    motor = MotorMap.from_envelope(400e3, 1000.0, 1200.0, inertia_kg_m2=0.05)
+    vehicle = Vehicle(
+        name="fwd",
+        architecture=Architecture.bev,
+        glider=glider(),
+        battery=BIG_PACK,
+        traction=TRACTION,
+        front_axle=ElectricAxle(motor, Reduction(ratio=9.0, efficiency_frac=1.0)),
+    )
+    point = max_wheel_force_n(vehicle, 0.0, soc_frac=0.5)
+    accel = 6_712.7 / 1500.0
+    assert float(point.accel_m_per_s2) == pytest.approx(accel, abs=1e-4)
+    assert float(point.force_n) == pytest.approx(6_712.7 + 0.05 * 81 / 0.09 * accel, abs=0.1)
+
+
+def test_a_bigger_engine_never_launches_slower() -> None:
+    # The review's sweep: 8.0 s at 200 kW, 14.4 s at 1999 kW before; by hand at the grip
+    # limit 7.10 s from 300 kW on.
+    import yaml
+
+    from hevsize.spec.vehicle import VehicleFile
+
+    data = yaml.safe_load(
+        (
+            Path(__file__).parents[1] / "requirements_specs" / "vehicle_conventional_compact.yaml"
+        ).read_text()
+    )
+    times = []
+    for power_kw in (95, 200, 500, 1999):
+        data["engine"]["rated_power_kw"] = power_kw
+        car = VehicleFile.model_validate(data).build("sweep")
+        times.append(evaluate_performance(car).accel_0_100_kph_s)
+    assert all(later <= earlier + 1e-9 for earlier, later in pairwise(times))
+    assert times[-1] == pytest.approx(times[-2], rel=1e-3)
+    assert times[-1] == pytest.approx(7.10, abs=0.02)
 
 
 def test_awd_traction_limited_time_equals_minimum_time_formula() -> None:

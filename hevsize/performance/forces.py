@@ -12,7 +12,8 @@ For each vehicle speed the module enumerates the gears of the engine path and, p
 4. the **traction limit** of each axle with dynamic weight transfer (a coupled relation
    solved by bisection on the total force, `_traction_limited`);
 
-and keeps the gear of the largest acceleration. See ``docs/performance.md``.
+and keeps the gear of the largest force (ties to the lowest gear). See
+``docs/performance.md``.
 """
 
 from __future__ import annotations
@@ -178,6 +179,7 @@ class _Sources:
     axle_speed: dict[str, FloatArray]  # (n, 1) per e-axle
     axle_torque: dict[str, FloatArray]  # (n, 1)
     rotating_mass: FloatArray  # (n, G) reflected powertrain inertia [kg]
+    rotating_front: FloatArray  # (n, G) its part upstream of the front tyres [kg]
 
 
 def _gearbox_path(vehicle: Vehicle, conditions: ForceConditions) -> bool:
@@ -219,6 +221,7 @@ def _sources(vehicle: Vehicle, wheel_speed: FloatArray, conditions: ForceConditi
     if use_path and vehicle.gearbox is not None:
         gearbox_inertia = vehicle.gearbox.reflected_inertia_kg_m2(vehicle.gearbox.gear_numbers)
         rotating = rotating + gearbox_inertia * ratio**2
+    front_rotating = rotating.copy()  # the gearbox path drives the front wheels
     axle_speed: dict[str, FloatArray] = {}
     axle_torque: dict[str, FloatArray] = {}
     for name, axle in _electric_axles(vehicle, conditions).items():
@@ -227,6 +230,8 @@ def _sources(vehicle: Vehicle, wheel_speed: FloatArray, conditions: ForceConditi
         axle_torque[name] = machine_torque_n_m(axle.motor, speed, conditions.continuous)
         inertia = axle.motor.inertia_kg_m2 + axle.reduction.input_inertia_kg_m2
         rotating = rotating + inertia * axle.reduction.ratio**2
+        if name == "front":
+            front_rotating = front_rotating + inertia * axle.reduction.ratio**2
     scale = 1.0 if conditions.powertrain_inertia else 0.0
     return _Sources(
         gear_ratio=ratio,
@@ -237,6 +242,7 @@ def _sources(vehicle: Vehicle, wheel_speed: FloatArray, conditions: ForceConditi
         axle_speed=axle_speed,
         axle_torque=axle_torque,
         rotating_mass=scale * rotating / radius**2 + np.zeros((n, ratio.size)),
+        rotating_front=scale * front_rotating / radius**2 + np.zeros((n, ratio.size)),
     )
 
 
@@ -359,15 +365,28 @@ def _traction_limited(
     grade: FloatArray,
     effective_mass: FloatArray,
     conditions: ForceConditions,
+    rotating_axle: tuple[FloatArray, FloatArray],
 ) -> tuple[FloatArray, FloatArray]:
-    """Solve ``F = min(F_f,av, μ N_f(F)) + min(F_r,av, μ N_r(F))`` by bisection on F.
+    """Solve ``F = min(F_f,av, μ N_f(F) + m_f a) + min(F_r,av, μ N_r(F) + m_r a)`` by
+    bisection on the source force F.
 
-    ``N`` depends on F through ``a = (F − R)/m_e`` (`axle_normal_loads_n`); the right side
-    has slope ``|dg/dF| <= μ (m/m_e) h/L < 1``, so ``F − g(F)`` is increasing and its
-    root in ``[0, F_f,av + F_r,av]`` unique.
+    The grip limit bounds the force at the contact patch. A source's force at the wheel
+    also spins up the rotating parts upstream of its tyres (engine, gearbox, machines,
+    its axle's wheels: ``m_f``, ``m_r`` reflected to the wheel, `rotating_axle`), which
+    never passes through the tyre: the source may give ``μ N + m_axle a`` before the tyre
+    slips (free-body balance of each axle's rotating parts, Gillespie, *Fundamentals of
+    Vehicle Dynamics*, SAE 1992, ch. 2, "Power-limited" and "traction-limited"
+    acceleration). Bounding the source force by ``μ N`` instead made a larger engine (its
+    inertia grows with power) launch slower at the grip limit: a conventional car went
+    from 8.0 s at 200 kW to 14.4 s at 1999 kW.
+
+    ``N`` and ``a = (F − R)/m_e`` depend on F (`axle_normal_loads_n`); the right side has
+    slope ``<= (μ m h/L + m_axle)/m_e < 1``, so ``F − g(F)`` is increasing and its root in
+    ``[0, F_f,av + F_r,av]`` unique.
     """
     mass = vehicle_mass_kg(vehicle, conditions.loaded)
     mu = vehicle.traction.tyre_road_friction
+    rotating_f, rotating_r = rotating_axle
     grade_frac = np.reshape(
         np.broadcast_to(np.asarray(conditions.grade_frac, dtype=float), rolling.shape[:1]),
         rolling.shape,
@@ -383,8 +402,8 @@ def _traction_limited(
             drag_n=aero,
         )
         return (
-            np.minimum(front_available, mu * np.maximum(normal_f, 0.0)),
-            np.minimum(rear_available, mu * np.maximum(normal_r, 0.0)),
+            np.minimum(front_available, mu * np.maximum(normal_f, 0.0) + rotating_f * accel),
+            np.minimum(rear_available, mu * np.maximum(normal_r, 0.0) + rotating_r * accel),
         )
 
     low, high = np.zeros_like(front_available), front_available + rear_available
@@ -480,8 +499,14 @@ def gear_table(vehicle: Vehicle, speed_m_per_s: ArrayLike, cond: ForceConditions
     rolling, aero, grade = (x[:, None] for x in resistance_n(vehicle, speed, cond))
     mass = vehicle_mass_kg(vehicle, cond.loaded)
     effective = mass + vehicle.glider.rotating_mass_kg + src.rotating_mass
+    # The wheels' rotating mass in equal halves per axle (four alike wheels).
+    wheels = 0.5 * vehicle.glider.rotating_mass_kg
+    rotating_axle = (
+        wheels + src.rotating_front,
+        wheels + src.rotating_mass - src.rotating_front,
+    )
     front, rear = _traction_limited(
-        vehicle, front_av, rear_av, rolling, aero, grade, effective, cond
+        vehicle, front_av, rear_av, rolling, aero, grade, effective, cond, rotating_axle
     )
     shape = front.shape
     return GearTable(

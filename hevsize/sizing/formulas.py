@@ -607,27 +607,30 @@ def min_acceleration_time_s(
     With unlimited power the driven axles transmit `traction_limited_force_n` (constant
     when drag is neglected), so
 
-    .. math:: a_{max} = \\frac{F_{max} - m g C_{rr}\\cos\\theta - m g \\sin\\theta}{m_e},
+    .. math:: a_{max} = \\frac{F_{max} - m g C_{rr}\\cos\\theta - m g \\sin\\theta}{m},
               \\qquad t_{min} = \\frac{v_2 - v_1}{a_{max}}
 
+    The contact-patch force accelerates at least the vehicle's mass ``m`` (the rotating
+    parts upstream of the driven tyres are spun by the source, not through the tyre), so
+    ``m`` and not ``m_e`` (with ``m_e`` the bound was 2-3 % too long, not a bound).
     Neglecting drag makes ``t_min`` a lower bound of every real time (drag only slows
     the vehicle; its load transfer helps a rear drive by less than it costs when
     ``μ h/L < ½``), so a target below it is infeasible. Jazar [3]_ eqs. 2.117-2.120
     (``t = 27.78 / (g μ ...)`` for 0-100 km/h).
     """
-    mass, effective = glider.mass_kg, glider.effective_mass_kg
+    mass = glider.mass_kg
     rolling = float(rolling_force_n(mass, glider.crr, grade_frac, 1.0))
     force = float(
         traction_limited_force_n(
             mass,
             traction,
             driven,
-            effective_mass_kg=effective,
+            effective_mass_kg=mass,
             grade_frac=grade_frac,
             rolling_n=rolling,
         )
     )
-    accel = (force - rolling - float(grade_force_n(mass, grade_frac))) / effective
+    accel = (force - rolling - float(grade_force_n(mass, grade_frac))) / mass
     if accel <= 0.0:
         return math.inf, accel
     return (final_speed_m_per_s - initial_speed_m_per_s) / accel, accel
