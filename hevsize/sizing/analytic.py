@@ -120,8 +120,8 @@ class _Sizer:
         )
         self.peak["acceleration power"] = self.trace.add(
             "acceleration power",
-            "P = [m_e (v_f² + v_b²)/(2 t) + (2/3) m g C_rr v_f + (1/5) ρ C_d A v_f³] / η, "
-            "v_b = max(v_s, η P / F_traction)",
+            "P = [m_e (v_f² + v_b²)/(2 t) + (2/3) m g C_rr v_f + (1/2) F1 v_f² "
+            "+ (1/5) ρ C_d A v_f³] / η, v_b = max(v_s, η P / F_traction)",
             f"{EHSANI} ch. 4; {GILLESPIE} (traction-limited launch); "
             "hevsize.sizing.allocation.acceleration_power_traction_w",
             [
@@ -686,11 +686,12 @@ class _Sizer:
         share = st.window_share_frac(0.5 * (low + high), low, high)
         return self.trace.add(
             f"{name.replace('_', ' ')} usable energy",
-            "E_usable = (P_wheel − P_eng,wheel) t / (η_red η_mot) / share_of_window",
+            "E_usable = [(P_wheel − P_eng,wheel) / (η_red η_mot) + P_aux,el] t / share_of_window",
             "hevsize.sizing.storage.assist_energy_j, window_share_frac",
             [
                 ("wheel power", wheel, "W"),
                 ("engine wheel power", engine_wheel, "W"),
+                ("electrical accessories", self.o.aux.electrical_power_w, "W"),
                 ("duration", target.duration_s, "s"),
                 ("window share", share, "-"),
             ],
