@@ -267,7 +267,7 @@ def _rule_machine(
         option = (1 if latch else 2 + _count_below(breakpoints, soc)) if on else 0
         out.append(option)
         reasons.append(_rule_reason(on, must, want, latch, below, ev_allowed[t]))
-        soc = soc + pack.soc_change(pack.within_limits(power[t][option], soc), soc, dt)
+        soc = soc + pack.limited_soc_change(power[t][option], soc, dt)
     return out, reasons
 
 
@@ -325,34 +325,46 @@ class _PackCurves:
             float(table.max_voltage_v[d]),
         )
 
-    def within_limits(self, power_w: float, soc: float) -> float:
-        """`power_w` clipped to ``[max_charge_power_w(soc), max_discharge_power_w(soc)]``
-        of `BatteryPack` (its expressions on this table's Voc and R): the terminal power
-        the battery limits leave a step, which `limits.enforce_battery_limits` then gives
-        the chosen point, so that the rules steer by the SOC the pack will have."""
+    def _cell(self, soc: float) -> tuple[int, float]:
+        """Grid cell of `soc` and the position in it, as `PackTable.soc_change` finds them."""
+        grid = self.soc_grid
+        i = min(max(bisect.bisect_right(grid, soc) - 1, 0), len(grid) - 2)
+        lo, hi = grid[i], grid[i + 1]
+        return i, min(max((soc - lo) / (hi - lo), 0.0), 1.0)
+
+    def soc_change(self, power_w: float, soc: float, dt_s: float) -> float:
+        """`PackTable.soc_change` of this design: each expression as there, in the same
+        order (only the branch `np.where` would keep is evaluated)."""
+        i, w = self._cell(soc)
+        voc = (1 - w) * self.voc_v[i] + w * self.voc_v[i + 1]
+        r_ohm = self.r_chg_ohm if power_w < 0.0 else self.r_dis_ohm
+        return self._change(power_w, voc, (1 - w) * r_ohm[i] + w * r_ohm[i + 1], dt_s)
+
+    def limited_soc_change(self, power_w: float, soc: float, dt_s: float) -> float:
+        """`soc_change` of `power_w` clipped to ``[max_charge_power_w(soc),
+        max_discharge_power_w(soc)]`` (`BatteryPack`'s expressions on this table's Voc and
+        R): the power the limits leave a step, which `limits.enforce_battery_limits` then
+        gives the chosen point, so that the rules steer by the SOC the pack will have."""
+        # `_cell`, inlined: this runs once per step and rule run.
         grid = self.soc_grid
         i = min(max(bisect.bisect_right(grid, soc) - 1, 0), len(grid) - 2)
         w = min(max((soc - grid[i]) / (grid[i + 1] - grid[i]), 0.0), 1.0)
         voc = (1 - w) * self.voc_v[i] + w * self.voc_v[i + 1]
         if power_w >= 0.0:
             r = (1 - w) * self.r_dis_ohm[i] + w * self.r_dis_ohm[i + 1]
-            i_max = min(self.max_discharge_a, (voc - self.min_voltage_v) / r, voc / (2 * r))
-            current = max(i_max, 0.0)
-            return min(power_w, voc * current - r * current**2)
-        r = (1 - w) * self.r_chg_ohm[i] + w * self.r_chg_ohm[i + 1]
-        current = max(min(self.max_charge_a, (self.max_voltage_v - voc) / r), 0.0)
-        return max(power_w, -(voc * current + r * current**2))
+            current = max(
+                min(self.max_discharge_a, (voc - self.min_voltage_v) / r, voc / (2 * r)), 0.0
+            )
+            power_w = min(power_w, voc * current - r * current**2)
+        else:
+            r = (1 - w) * self.r_chg_ohm[i] + w * self.r_chg_ohm[i + 1]
+            current = max(min(self.max_charge_a, (self.max_voltage_v - voc) / r), 0.0)
+            power_w = max(power_w, -(voc * current + r * current**2))
+        return self._change(power_w, voc, r, dt_s)
 
-    def soc_change(self, power_w: float, soc: float, dt_s: float) -> float:
-        """`PackTable.soc_change` of this design: each expression as there, in the same
-        order (only the branch `np.where` would keep is evaluated)."""
-        grid = self.soc_grid
-        i = min(max(bisect.bisect_right(grid, soc) - 1, 0), len(grid) - 2)
-        lo, hi = grid[i], grid[i + 1]
-        w = min(max((soc - lo) / (hi - lo), 0.0), 1.0)
-        voc = (1 - w) * self.voc_v[i] + w * self.voc_v[i + 1]
-        r_ohm = self.r_chg_ohm if power_w < 0.0 else self.r_dis_ohm
-        r = (1 - w) * r_ohm[i] + w * r_ohm[i + 1]
+    def _change(self, power_w: float, voc: float, r: float, dt_s: float) -> float:
+        """SOC change of one step at terminal power `power_w` (R-int current, beyond the
+        matched load the current at maximum power, coulomb counting)."""
         disc = voc * voc - 4.0 * r * power_w
         if disc >= 0.0:
             current = 2.0 * power_w / (voc + math.sqrt(max(disc, 0.0)))
