@@ -66,8 +66,9 @@ def atomic_output_dir(target: str | Path, *, force: bool = False) -> Iterator[Pa
         raise
 
 
-#: Signals turned into `SystemExit` while an output folder is being written.
-_CLEANUP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+#: Signals turned into `SystemExit` while an output folder is being written (SIGHUP does
+#: not exist on Windows).
+_CLEANUP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n))
 
 
 @contextmanager
@@ -101,7 +102,11 @@ def _remove_orphans(target: Path) -> None:
 
 
 def _alive(pid: int) -> bool:
-    """Whether process `pid` exists (signal 0 probes without sending anything)."""
+    """Whether process `pid` exists (signal 0 probes without sending anything on POSIX;
+    on Windows ``os.kill(pid, 0)`` would send CTRL_C_EVENT, so every pid counts as alive
+    there and nothing is removed)."""
+    if os.name == "nt":
+        return True
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
