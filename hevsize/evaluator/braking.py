@@ -422,7 +422,8 @@ def braking_blocks(
     blocks = []
     for idle in engine_idle:
         engine = idle_engine_fields(pt, s, idle)
-        if pt.arch is Architecture.conventional and pt.vehicle.gearbox is not None:
+        running = bool(np.all(idle))  # a conventional's engine off is no real state
+        if pt.arch is Architecture.conventional and pt.vehicle.gearbox is not None and running:
             engine = _overrun_fields(pt, s, {**engine, **fields})
             blocks.append(_finish(pt, s, engine))
         else:
@@ -454,7 +455,7 @@ def _overrun_fields(pt: Powertrain, s: Steps, idle: dict[str, Any]) -> dict[str,
     clutch torque is ``T_w = (T_in - T_spin) i / eta``: the demanded wheel torque less the
     input torque the engine cannot absorb times ``i / eta``. Where no gear keeps the
     engine running (the last metres before a stop), the `idle` fields: clutch open,
-    engine idling. Zero fuel at negative engine torque is the quasi-static engine model's
+    engine idling. Zero fuel at closed throttle is the quasi-static engine model's
     deceleration fuel cut-off (Guzzella & Sciarretta, *Vehicle Propulsion Systems*, 3rd
     ed., 2013, ch. 3; the overrun row of docs/components/engine.md).
     """
