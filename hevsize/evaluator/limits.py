@@ -249,11 +249,10 @@ def _fresh_candidates(
     terminal power in ``[lo_w, hi_w]`` (with the engine state the rules chose where one
     such meets the demand), else the one drawing least (to be scaled down). Over the
     charge limit: `candidate_rescale`'s candidate charging closest to the limit, with the
-    rules' engine state. The penalty of
-    that choice is the deficit's alone: with the fuel power in it, an engine-off point
-    drawing from the battery beat every engine point charging a little less, and the
-    repair drained the pack the rules meant to charge (48 V mild hybrid, HWFET: SOC 0.55
-    to 0.10, the engine switched off on 113 steps)."""
+    rules' engine state. The penalty of that choice is the deficit's alone: with the fuel
+    power in it, an engine-off point drawing from the battery beat every engine point
+    charging a little less, and the repair drained the pack the rules meant to charge
+    (48 V mild hybrid, HWFET: SOC 0.55 to 0.10, the engine switched off on 113 steps)."""
     s = steps.subset(rows, column=False)
     found = BlockCandidates.build(pt, s, traction_blocks(pt, CandidateGrid()))
     power = found["battery_power_w"]
