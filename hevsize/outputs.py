@@ -4,13 +4,14 @@ Outputs are written into a temporary folder beside the target and moved into pla
 one `os.replace` (atomic on POSIX within a file system). An interrupted run leaves at most
 a ``.<name>.tmp-<pid>-*`` folder, never a partial target: SIGTERM and SIGHUP (what
 ``timeout`` and a closed terminal send) remove it like Ctrl-C does, and the next run into
-the same target removes those of processes no longer alive (SIGKILL). A folder that
+the same target removes those of processes no longer alive (SIGKILL; POSIX only). A folder that
 hevsize wrote carries a marker file; an existing target without it is not replaced unless
 ``force`` is given; the working folder, or a folder containing it, is never a target.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -60,7 +61,8 @@ def atomic_output_dir(target: str | Path, *, force: bool = False) -> Iterator[Pa
             _swap_into_place(staging, target)
     except OSError as error:
         shutil.rmtree(staging, ignore_errors=True)
-        raise InputError(located(str(target), None, f"cannot write: {error.strerror}")) from None
+        why = error.strerror or str(error)
+        raise InputError(located(str(target), None, f"cannot write: {why}")) from None
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
@@ -92,13 +94,17 @@ def _terminate_as_exit() -> Iterator[None]:
 
 
 def _remove_orphans(target: Path) -> None:
-    """Remove the staging and retired folders of `target` that a killed run left behind
-    (their process no longer exists; folders of a live run are left alone)."""
-    for kind in ("tmp", "old"):
-        for path in target.parent.glob(f".{target.name}.{kind}-*"):
-            pid = path.name[len(f".{target.name}.{kind}-") :].split("-", 1)[0]
-            if path.is_dir() and pid.isdigit() and not _alive(int(pid)):
-                shutil.rmtree(path, ignore_errors=True)
+    """Remove the staging folders of `target` that a killed run left behind (their process
+    no longer exists; a live run's are left alone). Matched by prefix, not by a glob, so a
+    name like ``out[1]`` matches only its own. A retired ``.old-`` folder is never removed:
+    left behind, it can hold the only copy of the previous output."""
+    prefix = f".{target.name}.tmp-"
+    for path in target.parent.iterdir():
+        if not path.name.startswith(prefix) or not path.is_dir():
+            continue
+        pid = path.name[len(prefix) :].split("-", 1)[0]
+        if pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(path, ignore_errors=True)
 
 
 def _alive(pid: int) -> bool:
@@ -111,8 +117,8 @@ def _alive(pid: int) -> bool:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except PermissionError:
-        return True  # someone else's process
+    except (PermissionError, OverflowError, ValueError):
+        return True  # someone else's process, or no pid at all: leave it alone
     return True
 
 
@@ -156,8 +162,10 @@ def _swap_into_place(staging: Path, target: Path) -> None:
         raise
     try:
         os.replace(staging, target)
-    except OSError:
-        os.replace(retired / target.name, target)  # the old folder back in place
+    except BaseException:  # a failure or a signal between the two moves
+        with contextlib.suppress(OSError):
+            os.replace(retired / target.name, target)  # the old folder back in place
+        if not (retired / target.name).exists():
+            shutil.rmtree(retired, ignore_errors=True)  # else it holds the only copy
         raise
-    finally:
-        shutil.rmtree(retired, ignore_errors=True)
+    shutil.rmtree(retired, ignore_errors=True)

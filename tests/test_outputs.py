@@ -80,3 +80,18 @@ def test_a_failed_swap_keeps_the_old_folder(
     monkeypatch.setattr(outputs.os, "replace", real_replace)
     assert (target / "report.md").read_text() == "first"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_orphan_removal_matches_its_own_name_only_and_skips_what_is_no_pid(
+    tmp_path: Path,
+) -> None:
+    # A glob of "out[1]" matched another target's ".out1.tmp-*" folders (and read a wrong
+    # pid from them); a digit string beyond any pid made os.kill raise OverflowError.
+    other = tmp_path / ".out1.tmp-999999999-abc"  # another target's, of a dead process
+    huge = tmp_path / ".out[1].tmp-99999999999999999999-x"
+    dead = tmp_path / ".out[1].tmp-999999999-y"
+    for folder in (other, huge, dead):
+        folder.mkdir()
+    with atomic_output_dir(tmp_path / "out[1]") as staging:
+        (staging / "report.md").write_text("whole")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([other.name, huge.name, "out[1]"])
