@@ -128,8 +128,6 @@ def check_output_dir(target: str | Path, *, force: bool = False) -> None:
     Checked before a long run starts, and again when the run writes.
     """
     target = Path(target)
-    if str(target) in ("", "."):
-        raise InputError(located(str(target), None, "the working folder is not an output folder"))
     resolved, here = target.resolve(), Path.cwd().resolve()
     if resolved == here or resolved in here.parents:
         problem = "is the working folder or contains it; give the output a folder of its own"

@@ -55,8 +55,11 @@ def bev(
     traction: Traction = TRACTION,
     efficiency: float = 1.0,
     battery: BatteryPack = BIG_PACK,
+    inertia_kg_m2: float = 0.0,
 ) -> Vehicle:
-    motor = MotorMap.from_envelope(power_w, base_rad_per_s, max_rad_per_s, inertia_kg_m2=0.0)
+    motor = MotorMap.from_envelope(
+        power_w, base_rad_per_s, max_rad_per_s, inertia_kg_m2=inertia_kg_m2
+    )
     e_axle = ElectricAxle(motor, Reduction(ratio=ratio, efficiency_frac=efficiency))
     return Vehicle(
         name="bev",
@@ -130,14 +133,8 @@ def test_the_grip_limit_bounds_the_contact_force_not_what_spins_the_machine() ->
     # itself up, J i^2 / r^2 a = 0.05 x 81 / 0.09 x 4.475 = 201.4 N. Bounding the machine's
     # force by the grip instead gave a = 6712.7 / (1500 + 45) (and a bigger engine, whose
     # inertia grows with power, a slower launch).
-    motor = MotorMap.from_envelope(400e3, 1000.0, 1200.0, inertia_kg_m2=0.05)
-    vehicle = Vehicle(
-        name="fwd",
-        architecture=Architecture.bev,
-        glider=glider(),
-        battery=BIG_PACK,
-        traction=TRACTION,
-        front_axle=ElectricAxle(motor, Reduction(ratio=9.0, efficiency_frac=1.0)),
+    vehicle = bev(
+        glider(), power_w=400e3, base_rad_per_s=1000.0, max_rad_per_s=1200.0, inertia_kg_m2=0.05
     )
     point = max_wheel_force_n(vehicle, 0.0, soc_frac=0.5)
     accel = 6_712.7 / 1500.0

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hevsize.evaluator.blocks import _battery_power, _finish, idle_engine_fields
+from hevsize.evaluator.blocks import _aux_torque, _battery_power, _finish, idle_engine_fields
 from hevsize.evaluator.paths import (
     BoolArray,
     FloatArray,
@@ -468,7 +468,7 @@ def _overrun_fields(pt: Powertrain, s: Steps, idle: dict[str, Any]) -> dict[str,
     g, w = gear[rows], ww[rows]
     wheel_torque = s.force_n[rows] * r
     w_e = gb.input_speed_rad_per_s(w, g)
-    t_aux = np.where(w_e > 0.0, pt.engine_aux_power_w() / w_e, 0.0)
+    t_aux = _aux_torque(pt, w_e)
     t_demand = gb.input_torque_n_m(wheel_torque, w, g)
     # The bound on T_e itself (not on T_in), so that T_e >= T_ct holds to the last bit.
     t_ct = eng.closed_throttle_torque_n_m(w_e)  # < 0 inside the running range
@@ -492,16 +492,10 @@ def _overrun_fields(pt: Powertrain, s: Steps, idle: dict[str, Any]) -> dict[str,
         "friction_brake_force_n": s.force_n[rows] - delivered / r,
         "gear": g,
     }
-    out = dict(idle)
-    for name, values in part.items():
-        full = np.array(
-            np.broadcast_to(out.get(name, 0.0), ww.shape), dtype=np.asarray(values).dtype
-        )
-        full[rows] = values
-        out[name] = full
-    out["feasible"] = np.asarray(np.broadcast_to(out.get("feasible", True), ww.shape)).copy()
-    out["feasible"][rows] &= ok
-    return out
+    # Fields a conventional's braking point does not have (no machine drives the front).
+    base = {"gearbox_loss_w": 0.0, "front_force_n": 0.0, "feasible": True, **idle}
+    part["feasible"] = np.broadcast_to(base["feasible"], ww.shape)[rows] & ok
+    return _with_rows(base, rows, part, ww.shape)
 
 
 def _braking_fields(pt: Powertrain, s: Steps, charge_limit_w: ArrayLike) -> dict[str, Any]:

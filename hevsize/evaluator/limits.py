@@ -37,7 +37,7 @@ from hevsize.evaluator.candidates import (
     traction_blocks,
 )
 from hevsize.evaluator.paths import FloatArray, Powertrain, Steps
-from hevsize.evaluator.points import DEFICIT_THRESHOLD_W, Mode, OperatingPoints, scatter_points
+from hevsize.evaluator.points import Mode, OperatingPoints, meets_demand, scatter_points
 
 IntArray = NDArray[np.intp]
 
@@ -262,7 +262,7 @@ def _fresh_candidates(
     deficit_w = DEFICIT_PENALTY * found["deficit_force_n"] * s.speed_m_per_s[:, np.newaxis]
     # The rules' engine state where a candidate with it meets the demand within the limits
     # (an engine kept off at a discharge limit would leave a deficit: the engine starts).
-    meets = deficit_w <= DEFICIT_PENALTY * DEFICIT_THRESHOLD_W
+    meets = meets_demand(found, s.speed_m_per_s[:, np.newaxis])
     same = within & meets & (np.asarray(found["engine_on"]) == engine_on[:, np.newaxis])
     pool = np.where(np.any(same, axis=1)[:, np.newaxis], same, within)
     best = np.argmin(np.where(pool, deficit_w + fuel_w, np.inf), axis=1)
