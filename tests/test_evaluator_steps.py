@@ -3,6 +3,9 @@ the battery's charge limit. Numbers written out; tolerances explained where not 
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -242,3 +245,50 @@ def test_a_conventional_burns_fuel_braking_only_where_no_gear_keeps_its_engine_r
         assert np.all(fuel[braking & ~coupled] > 0.0)
         assert abs(result.audit.relative_residual) <= 1e-9
         assert result.regen_recovered_frac == 0.0  # engine braking is not recovery
+
+
+def test_a_loaded_engine_does_not_lug_below_the_gtr15_floor() -> None:
+    # si95: idle 800 rpm, rated 6000 rpm, so no gear above second carries load below
+    # 800 + 0.125 (6000 - 800) = 1450 rpm = 151.84 rad/s (UN GTR No. 15, Annex 2, 2(k)).
+    # 1000 N at 8 m/s: wheel 26.67 rad/s; third gear turns the engine at 1.3 x 4 x 26.67
+    # = 138.67 rad/s (1324 rpm), inside its running range but below the floor; second at
+    # 213.33 rad/s (2037 rpm).
+    from dataclasses import replace
+
+    car = _conventional()
+    assert car.gearbox is not None
+    step = one_step(1000.0, 8.0)
+    third = engine_block(Powertrain(car), step, 1.0, 3, 1.0, engine_only=True)
+    second = engine_block(Powertrain(car), step, 1.0, 2, 1.0, engine_only=True)
+    assert third["engine_speed_rad_per_s"][0] == pytest.approx(138.6667, rel=1e-6)
+    assert not third["feasible"][0] and second["feasible"][0]
+    # With the floor at the idle speed, third gear carries the load.
+    lugging = replace(car, gearbox=replace(car.gearbox, min_drive_speed_rad_per_s=0.0))
+    assert engine_block(Powertrain(lugging), step, 1.0, 3, 1.0, engine_only=True)["feasible"][0]
+
+
+@pytest.mark.parametrize("arch", ["conventional", "p2_p4", "p4"])
+def test_no_step_of_a_cycle_lugs_the_engine(arch: str) -> None:
+    from dataclasses import replace
+
+    from hevsize.cycles import load_cycle
+    from hevsize.evaluator import evaluate
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from evaluator_vehicles import vehicle
+
+    car = vehicle(arch)
+    assert car.gearbox is not None
+    floor = Powertrain(car).drive_speed_floor_rad_per_s
+    assert floor[3] == pytest.approx(1450.0 * 2 * np.pi / 60)
+
+    def lugged_steps(v: Vehicle) -> int:
+        steps = evaluate(v, load_cycle("udds")).steps
+        loaded = (steps["gear"] >= 3) & (steps["mode"] != Mode.braking)
+        loaded &= steps["engine_torque_n_m"] > 0.0
+        return int(np.sum(steps["engine_speed_rad_per_s"][loaded] < floor[3] * (1 - 1e-12)))
+
+    assert lugged_steps(car) == 0
+    # The rule is live: with the floor at idle the same vehicle lugs on UDDS.
+    free = replace(car, gearbox=replace(car.gearbox, min_drive_speed_rad_per_s=0.0))
+    assert lugged_steps(free) > 20

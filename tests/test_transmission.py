@@ -132,6 +132,25 @@ def test_reflected_inertia_per_gear() -> None:
     np.testing.assert_array_equal(BOX.reflected_inertia_kg_m2(np.array([1, 2])), [0.0, 0.0])
 
 
+def test_min_drive_speeds_follow_gtr15_annex2() -> None:
+    # UN GTR No. 15, Annex 2, 2(k), idle 800 rpm, rated 6000 rpm: 800 in first, 0.9 * 800 =
+    # 720 in second, 800 + 0.125 * (6000 - 800) = 1450 rpm above second; neutral 0.
+    idle, rated = 800.0 * RPM_TO_RAD_PER_S, 6000.0 * RPM_TO_RAD_PER_S
+    table = BOX.min_drive_speeds_rad_per_s(idle, rated) / RPM_TO_RAD_PER_S
+    np.testing.assert_allclose(table, [0.0, 800.0, 720.0, 1450.0, 1450.0, 1450.0], rtol=1e-12)
+    # A given value replaces the GTR's above second ("higher values may be used").
+    own = Gearbox(RATIOS, min_drive_speed_rad_per_s=1700.0 * RPM_TO_RAD_PER_S)
+    np.testing.assert_allclose(
+        own.min_drive_speeds_rad_per_s(idle, rated)[2:] / RPM_TO_RAD_PER_S,
+        [720.0, 1700.0, 1700.0, 1700.0],
+        rtol=1e-12,
+    )
+    # A one-speed box has only first gear's entry.
+    np.testing.assert_allclose(
+        Gearbox((2.0,)).min_drive_speeds_rad_per_s(idle, rated), [0.0, idle], rtol=1e-12
+    )
+
+
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [
@@ -142,6 +161,11 @@ def test_reflected_inertia_per_gear() -> None:
         ({"gear_ratios": (2.0,), "efficiency_frac": 1.2}, "efficiency_frac"),
         ({"gear_ratios": (2.0,), "final_drive_ratio": 0.0}, "final_drive_ratio"),
         ({"gear_ratios": (2.0,), "input_inertia_kg_m2": (0.1, 0.1)}, "input_inertia_kg_m2"),
+        ({"gear_ratios": (2.0,), "min_drive_speed_rad_per_s": -1.0}, "min_drive_speed_rad_per_s"),
+        (
+            {"gear_ratios": (2.0,), "min_drive_speed_rad_per_s": math.inf},
+            "min_drive_speed_rad_per_s",
+        ),
     ],
 )
 def test_invalid_gearbox_names_the_field(kwargs: dict[str, object], field: str) -> None:

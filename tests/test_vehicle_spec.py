@@ -187,6 +187,20 @@ def test_field_mistakes_name_the_field(tmp_path: Path, line: str, message: str) 
     assert problem.startswith(f"{path}: {message}")
 
 
+def test_gearbox_min_drive_speed_is_read_in_rpm(tmp_path: Path) -> None:
+    default = load_file(VehicleFile, _write(tmp_path, CONVENTIONAL)).build()
+    assert default.gearbox is not None and default.gearbox.min_drive_speed_rad_per_s is None
+    text = CONVENTIONAL.replace("final_drive: 4}", "final_drive: 4, min_drive_speed_rpm: 1200}")
+    own = load_file(VehicleFile, _write(tmp_path, text)).build()
+    assert own.gearbox is not None
+    assert own.gearbox.min_drive_speed_rad_per_s == pytest.approx(1200 * units.RPM_TO_RAD_PER_S)
+    bad = CONVENTIONAL.replace("final_drive: 4}", "final_drive: 4, min_drive_speed_rpm: -5}")
+    with pytest.raises(InputError) as caught:
+        load_file(VehicleFile, _write(tmp_path, bad))
+    (problem,) = caught.value.problems
+    assert "gearbox.min_drive_speed_rpm" in problem
+
+
 def test_booleans_and_ints_still_load(tmp_path: Path) -> None:
     text = CONVENTIONAL.replace("{map: si95}", "{map: si95, rated_power_kw: 90, scale_speed: true}")
     vehicle = load_file(VehicleFile, _write(tmp_path, text)).build()

@@ -35,6 +35,9 @@ References
    (reference efficiencies: spur gear set 99.0-99.8 %, car manual transmissions ~92-97 %).
 .. [4] SAE J2453, *Manual Transmission Efficiency and Parasitic Loss Measurement* (the test
    that yields eta per gear and the in-gear/neutral spin loss c0, c1).
+.. [5] UN GTR No. 15, *Worldwide harmonized Light vehicles Test Procedure*, Annex 2 (gear
+   selection and shift point determination), para. 2(k): the minimum engine speed in motion
+   ``n_min_drive`` (transcribed at https://wltp.readthedocs.io/en/latest/annex-2.html).
 """
 
 from __future__ import annotations
@@ -94,6 +97,10 @@ class Gearbox:
     input_inertia_kg_m2
         Rotating inertia of the gearbox in each gear reflected to the input [kg m^2], one
         value per gear, or ``None`` for none.
+    min_drive_speed_rad_per_s
+        Lowest loaded engine speed in the gears above second [rad/s], or ``None``.
+        ``None`` takes the ``n_min_drive`` of UN GTR No. 15, Annex 2 for the engine the
+        gearbox is coupled to (`min_drive_speeds_rad_per_s`).
     """
 
     gear_ratios: tuple[float, ...]
@@ -104,6 +111,7 @@ class Gearbox:
     mass_kg: float = 0.0
     shift_time_s: float = 0.0
     input_inertia_kg_m2: tuple[float, ...] | None = field(default=None)
+    min_drive_speed_rad_per_s: float | None = None
 
     def __post_init__(self) -> None:
         ratios = tuple(float(r) for r in self.gear_ratios)
@@ -192,6 +200,32 @@ class Gearbox:
         table = np.array((0.0, *self.input_inertia_kg_m2), dtype=float)
         return np.asarray(table[self._checked_gear(gear)], dtype=float)
 
+    def min_drive_speeds_rad_per_s(
+        self, idle_speed_rad_per_s: float, rated_speed_rad_per_s: float
+    ) -> FloatArray:
+        """Lowest engine speed at which each gear carries driving load [rad/s], indexed by
+        gear number (entry 0, neutral, is 0).
+
+        UN GTR No. 15, Annex 2, para. 2(k) [5]: ``n_min_drive = n_idle`` in first gear (the
+        clutch slips below it), ``0.9 n_idle`` in second, and
+        ``n_idle + 0.125 (s - n_idle)`` above second, ``s`` being the rated (maximum power)
+        speed; "higher values may be used". `min_drive_speed_rad_per_s`, where given,
+        replaces the last. A loaded engine that would turn slower lugs: such a gear is not
+        used. (The GTR rounds to 10 min^-1 and relaxes second gear on decelerations; neither
+        applies here: overrun has its own gear choice.)
+        """
+        above_second = self.min_drive_speed_rad_per_s
+        if above_second is None:
+            above_second = idle_speed_rad_per_s + 0.125 * (
+                rated_speed_rad_per_s - idle_speed_rad_per_s
+            )
+        table = np.full(self.n_gears + 1, above_second, dtype=float)
+        table[: min(3, table.size)] = (0.0, idle_speed_rad_per_s, 0.9 * idle_speed_rad_per_s)[
+            : min(3, table.size)
+        ]
+        table.setflags(write=False)
+        return table
+
     def feasible_gears(
         self,
         wheel_speed_rad_per_s: ArrayLike,
@@ -235,6 +269,9 @@ def _gearbox_problems(box: Gearbox) -> list[str]:
     for name in ("spin_loss_n_m", "spin_loss_n_m_per_rad_per_s", "mass_kg", "shift_time_s"):
         if not getattr(box, name) >= 0.0:
             problems.append(located(None, name, "must be >= 0"))
+    floor = box.min_drive_speed_rad_per_s
+    if floor is not None and not (floor >= 0.0 and math.isfinite(floor)):
+        problems.append(located(None, "min_drive_speed_rad_per_s", "must be finite and >= 0"))
     inertia = box.input_inertia_kg_m2
     if inertia is not None and (len(inertia) != len(ratios) or min(inertia, default=0) < 0):
         problems.append(located(None, "input_inertia_kg_m2", "needs one value >= 0 per gear"))

@@ -200,7 +200,7 @@ def engine_block(
     t_e = t_clutch + t_aux
     fuel, ok = engine_fuel(eng, w_e, t_e)
     slipping = w_e > w_in
-    ok = ok & (~slipping | (t_clutch >= 0.0))
+    ok = ok & (~slipping | (t_clutch >= 0.0)) & ~pt.lugging(w_e, gear)
     fields: dict[str, Any] = {
         "engine_speed_rad_per_s": w_e,
         "engine_torque_n_m": t_e,
@@ -279,7 +279,7 @@ def engine_only_cost_fields(
     delivered = wheel_torque - shortfall * gb.total_ratio(gear) * gb.efficiency_frac
     t_clutch = gb.input_torque_n_m(delivered / r * r, ww, gear)
     fuel, ok = engine_fuel(eng, w_e, t_clutch + t_aux)
-    ok = ok & (~(w_e > w_in) | (t_clutch >= 0.0))
+    ok = ok & (~(w_e > w_in) | (t_clutch >= 0.0)) & ~pt.lugging(w_e, gear)
     rear = _rear_cached(pt, s, share, memo)
     power: Any = rear.get("rear_machine_electrical_power_w", 0.0)
     if veh.p2_motor is not None:
@@ -346,7 +346,7 @@ def parallel_cost_fields(
         )
     t_p2 = (t_in_del - t_clutch) / p2r
     fuel, ok = engine_fuel(eng, w_e, t_clutch + t_aux)
-    ok = ok & (~(w_e > w_in) | (t_clutch >= 0.0))
+    ok = ok & (~(w_e > w_in) | (t_clutch >= 0.0)) & ~pt.lugging(w_e, gear)
     # Forward gears: the P2 turns forward, so |w| = w and the torque is in the forward frame.
     ok = ok & within_envelope(p2, np.abs(w_p2), t_p2)
     rear = _rear_cached(pt, s, share, memo)

@@ -144,6 +144,19 @@ class Powertrain:
         cap = min(self.engine.max_power_w, machine.peak_power_w)
         return efficient_points(self.engine, machine, ratio, cap)
 
+    @cached_property
+    def drive_speed_floor_rad_per_s(self) -> FloatArray:
+        """Lowest loaded engine speed per gear number [rad/s]
+        (`Gearbox.min_drive_speeds_rad_per_s` of this engine's idle and rated speeds)."""
+        return self.gearbox.min_drive_speeds_rad_per_s(
+            self.engine.min_speed_rad_per_s, self.engine.rated_speed_rad_per_s
+        )
+
+    def lugging(self, engine_speed_rad_per_s: ArrayLike, gear: ArrayLike) -> BoolArray:
+        """Where an engine coupled in `gear` would carry load below its gear's floor."""
+        floor = self.drive_speed_floor_rad_per_s[np.asarray(gear, dtype=np.intp)]
+        return np.asarray(engine_speed_rad_per_s) < floor
+
     def engine_aux_power_w(self) -> float:
         """Accessory power on the running engine shaft [W] (belt + alternator input)."""
         aux = self.vehicle.aux

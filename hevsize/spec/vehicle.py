@@ -134,14 +134,22 @@ class GearboxSpec(StrictModel):
     final_drive: float = Field(gt=0, lt=20, description="Final-drive ratio [-].")
     efficiency_pct: float = Field(default=97.0, gt=50, le=100, description="Mesh path [%].")
     shift_time_s: float = Field(default=0.0, ge=0, lt=5, description="Torque interruption [s].")
+    min_drive_speed_rpm: float | None = Field(
+        default=None,
+        ge=0,
+        lt=5000,
+        description="Lowest loaded engine speed above 2nd gear [rpm]; default: UN GTR 15.",
+    )
 
     def build(self) -> transmission.Gearbox:
         """The gearbox dataclass (ratios are checked there: positive, decreasing)."""
+        floor = self.min_drive_speed_rpm
         return transmission.Gearbox(
             gear_ratios=tuple(self.ratios),
             final_drive_ratio=self.final_drive,
             efficiency_frac=self.efficiency_pct * units.PERCENT_TO_FRAC,
             shift_time_s=self.shift_time_s,
+            min_drive_speed_rad_per_s=None if floor is None else floor * units.RPM_TO_RAD_PER_S,
         )
 
 
