@@ -151,6 +151,7 @@ def cycle_result_row(result: CycleResult) -> dict[str, Any]:
         "engine_starts": result.engine_starts,
         "regen_recovered_pct": result.regen_recovered_frac / units.PERCENT_TO_FRAC,
         "unmet_wh": result.unmet.energy_j / units.WH_TO_J,
+        "infeasible_steps": result.infeasible_steps,
         "audit_residual": result.audit.relative_residual,
     }
 

@@ -15,7 +15,8 @@ from evaluator_vehicles import vehicle
 from hevsize.api import load_vehicle
 from hevsize.cycles import Cycle, load_cycle
 from hevsize.evaluator import Mode, UnmetDemandError, evaluate
-from hevsize.evaluator.paths import eaxle_point
+from hevsize.evaluator.braking import braking_block
+from hevsize.evaluator.paths import Powertrain, cycle_steps, eaxle_point
 
 ROOT = Path(__file__).resolve().parents[1]
 SUV = ROOT / "requirements_specs" / "vehicle_p2_p4_hybrid_suv.yaml"
@@ -79,6 +80,46 @@ def test_regeneration_limited_at_the_actual_soc() -> None:
     limit = pack.max_charge_power_w(st["soc_frac"])
     assert np.all(st["battery_power_w"] >= limit * (1 + 1e-9))
     assert result.audit.relative_residual <= 1e-9
+
+
+@pytest.mark.parametrize("strategy", ["ecms", "rule_based"])
+def test_regeneration_takes_what_the_pack_accepts_at_its_actual_soc(strategy: str) -> None:
+    # Every regenerating step draws min(what the machines and the brake balance allow,
+    # what the pack accepts at that step's actual SOC): its battery power is the larger
+    # (less negative) of the unconstrained braking point's and max_charge_power_w(SOC_k).
+    # Built at the reference SOC's limit and only cut where the actual one was tighter,
+    # the 48 V hybrid's WLTC run left up to ~6 % of its braking energy to the friction
+    # brakes on steps where the actual limit was looser (this test failed then).
+    veh = vehicle("mild48")
+    pack = veh.battery
+    assert pack is not None
+    result = evaluate(veh, load_cycle("wltc3b"), strategy=strategy)
+    st = result.steps
+    rows = np.flatnonzero((st["mode"] == Mode.braking) & (st["battery_power_w"] < 0.0))
+    pt = Powertrain(veh)
+    sub = cycle_steps(veh, load_cycle("wltc3b")).subset(rows, column=False)
+    free = braking_block(pt, sub, -1e12, st["engine_on"][rows])["battery_power_w"]
+    limit = pack.max_charge_power_w(st["soc_frac"][rows])
+    expected = np.maximum(free, limit)
+    bound = free < limit  # the pack's limit binds on these steps
+    assert bound.sum() > 50
+    # The regeneration-scale bisection stops within 1e-6 of the limit's power (40 steps).
+    np.testing.assert_allclose(st["battery_power_w"][rows], expected, rtol=1e-6, atol=1e-3)
+    assert result.battery_limit_steps == 0
+    assert abs(result.audit.relative_residual) <= 1e-9
+
+
+def test_loosest_charge_limit_of_the_window() -> None:
+    pack = vehicle("mild48").battery
+    assert pack is not None
+    soc, limit = pack.loosest_charge_limit
+    assert pack.soc_min_frac <= soc <= pack.soc_max_frac
+    dense = pack.max_charge_power_w(np.linspace(pack.soc_min_frac, pack.soc_max_frac, 20001))
+    # No SOC of the window accepts more (to the 201-point grid's resolution), and it is
+    # the limit at its own SOC.
+    assert limit == pytest.approx(float(pack.max_charge_power_w(soc)), rel=1e-12)
+    assert limit <= float(np.min(dense)) * (1 - 1e-4)
+    assert limit < 0.0
 
 
 @pytest.mark.parametrize("arch", ["p2", "phev", "bev"])

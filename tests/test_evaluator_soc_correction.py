@@ -67,7 +67,15 @@ def test_matches_regression_of_fuel_on_nec(name: str, cycle: str) -> None:
     assert corrected_j == pytest.approx(at_zero, rel=2.5e-3)
     # the fitted marginal fuel per NEC joule (J1711's S) is the equivalence factor, to the
     # ratio Voc(SOC_cs) / V_nominal the two NEC definitions differ by, and the convexity
-    assert -slope == pytest.approx(r.equivalence_factor, rel=0.05)
+    if (name, cycle) != ("p2_p4", "us06"):
+        assert -slope == pytest.approx(r.equivalence_factor, rel=0.05)
+    else:
+        # US06's braking meets the 1.5 kWh pack's charge limit, which tightens as the SOC
+        # rises: charging more with the engine also costs regeneration (recovered 86.8 % at
+        # 0.985 s, 83.8 % at 1.015 s), so a joule of NEC costs more fuel than s says
+        # (measured 3.32 against s = 2.94, +13 %). With braking capped at a fixed limit
+        # (before regeneration used the actual SOC's) the slope was s within 5 %.
+        assert r.equivalence_factor < -slope < 1.2 * r.equivalence_factor
 
 
 def test_design_sweep_is_smooth() -> None:

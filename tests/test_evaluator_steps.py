@@ -292,3 +292,29 @@ def test_no_step_of_a_cycle_lugs_the_engine(arch: str) -> None:
     # The rule is live: with the floor at idle the same vehicle lugs on UDDS.
     free = replace(car, gearbox=replace(car.gearbox, min_drive_speed_rad_per_s=0.0))
     assert lugged_steps(free) > 20
+
+
+def test_a_step_no_gear_can_carry_without_lugging_is_unmet_demand() -> None:
+    # A floor of 5900 rpm (si95 runs to 6000): at 25 m/s first and second gear over-rev
+    # the engine (14 x 83.3 and 8 x 83.3 rad/s > 628), third and fourth (4138 and 3183 rpm)
+    # would lug it. No point carries the 1500 N: each is infeasible and leaves the whole
+    # demand undelivered, so the step reports unmet demand instead of lugging silently.
+    from dataclasses import replace
+
+    from hevsize.evaluator import evaluate
+    from hevsize.units import RPM_TO_RAD_PER_S
+
+    car = _conventional()
+    assert car.gearbox is not None
+    high = replace(car.gearbox, min_drive_speed_rad_per_s=5900 * RPM_TO_RAD_PER_S)
+    car = replace(car, gearbox=high)
+    points = engine_block(
+        Powertrain(car), one_step(1500.0, 25.0), 1.0, np.arange(1, 5), 1.0, engine_only=True
+    )
+    assert not np.any(points["feasible"])
+    assert np.all(points["deficit_force_n"] >= 1500.0 - 1e-9)
+    from hevsize.cycles import load_cycle
+
+    result = evaluate(car, load_cycle("udds"))
+    assert result.unmet.energy_j > 0.0 and result.infeasible_steps > 0
+    assert abs(result.audit.relative_residual) <= 1e-9

@@ -199,6 +199,18 @@ def test_gearbox_min_drive_speed_is_read_in_rpm(tmp_path: Path) -> None:
         load_file(VehicleFile, _write(tmp_path, bad))
     (problem,) = caught.value.problems
     assert "gearbox.min_drive_speed_rpm" in problem
+    # si95 runs to 6000 rpm: a floor there would leave no gear above second.
+    high = CONVENTIONAL.replace("final_drive: 4}", "final_drive: 4, min_drive_speed_rpm: 4999}")
+    top = load_file(VehicleFile, _write(tmp_path, high)).build()  # 4999 < 6000: allowed
+    assert top.gearbox is not None
+    prius = high.replace("{map: si95}", "{map: prius_jpn}")  # 4000 rpm maximum
+    path = _write(tmp_path, prius)
+    with pytest.raises(InputError) as caught:
+        load_file(VehicleFile, path).build(str(path))
+    assert caught.value.problems == (
+        f"{path}: gearbox: min_drive_speed_rpm: must be below the engine's maximum speed "
+        "(4000 rpm)",
+    )
 
 
 def test_booleans_and_ints_still_load(tmp_path: Path) -> None:

@@ -221,6 +221,17 @@ class BatteryPack:
         and the SOC at which power limits are quoted."""
         return 0.5 * (self.soc_min_frac + self.soc_max_frac)
 
+    @cached_property
+    def loosest_charge_limit(self) -> tuple[float, float]:
+        """(SOC [-], `max_charge_power_w` [W, < 0]) where the window accepts the most
+        charge power: the most negative limit over 201 SOCs evenly spaced from
+        ``soc_min_frac`` to ``soc_max_frac`` (ends included). The current-limited branch
+        rises with ``Voc``, the voltage-limited one falls, so the extreme can be inside."""
+        soc = np.linspace(self.soc_min_frac, self.soc_max_frac, 201)
+        limit = self.max_charge_power_w(soc)
+        best = int(np.argmin(limit))
+        return float(soc[best]), float(limit[best])
+
     @property
     def usable_energy_j(self) -> float:
         """Open-circuit energy inside the SOC window [J]."""

@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from hevsize.components.battery import _LIMIT_RTOL, AH_TO_C, BatteryPack
 from hevsize.evaluator.paths import BoolArray, FloatArray
@@ -211,3 +211,48 @@ def battery_trace(
     return BatteryTrace(
         soc, current, voc, voc - current * resistance, resistance, power_w, feasible
     )
+
+
+def limited_powers(
+    pack: BatteryPack,
+    power_w: FloatArray,
+    dt_s: FloatArray,
+    soc0: float,
+    rows: NDArray[np.intp] | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """Terminal powers held within the pack's limits at their own actual SOC, and that SOC
+    trace (``steps + 1`` values).
+
+    ``P'_k = clip(P_k, max_charge_power_w(SOC_k), max_discharge_power_w(SOC_k))`` with
+    ``SOC`` from ``P'`` (`battery_trace`'s recurrence): a fixed point, solved by the same
+    causal Picard sweeps with the clip inside each sweep; the explicit time loop if they
+    do not settle within `_MAX_SWEEPS`. With `rows`, only those steps are clipped, and only
+    on the charge side (braking steps: `hevsize.evaluator.limits`).
+    """
+
+    def clip(power: FloatArray, soc: FloatArray) -> FloatArray:
+        if rows is None:
+            return np.clip(power, pack.max_charge_power_w(soc), pack.max_discharge_power_w(soc))
+        out = power.copy()
+        out[rows] = np.maximum(power[rows], pack.max_charge_power_w(soc[rows]))
+        return out
+
+    soc = np.full(power_w.size + 1, soc0)
+    for _ in range(_MAX_SWEEPS):
+        clipped = clip(power_w, soc[:-1])
+        new = _sweep(pack, clipped, dt_s, soc0, soc[:-1], clipped < 0.0)
+        done = np.max(np.abs(new - soc)) <= 1e-15
+        soc = new
+        if done:
+            return clip(power_w, soc[:-1]), soc
+    clipped = np.array(power_w, dtype=float)
+    selected = np.zeros(power_w.size, bool)
+    selected[np.arange(power_w.size) if rows is None else rows] = True
+    for k in range(power_w.size):
+        if selected[k]:
+            clipped[k] = max(clipped[k], float(pack.max_charge_power_w(soc[k])))
+            if rows is None:
+                clipped[k] = min(clipped[k], float(pack.max_discharge_power_w(soc[k])))
+        current, _ = pack.current_a(clipped[k], soc[k])
+        soc[k + 1] = pack.soc_step(soc[k], current, dt_s[k])
+    return clipped, soc

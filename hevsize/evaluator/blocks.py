@@ -165,6 +165,14 @@ def _coupled(
     return f_front, ww, w_in, t_in, w_e, _aux_torque(pt, w_e)
 
 
+def _drive_wot(pt: Powertrain, w_e: FloatArray, gear: ArrayLike) -> FloatArray:
+    """WOT torque [N·m] of the engine coupled in `gear`, 0 where that gear would lug it
+    (`Powertrain.lugging`): like a speed outside the running range, the load it cannot
+    carry is a shortfall (a deficit where nothing else fills it), and the point is
+    infeasible, so a step with no other choice reports its demand as unmet."""
+    return np.where(pt.lugging(w_e, gear), 0.0, pt.engine.max_torque_n_m(w_e))
+
+
 def engine_block(
     pt: Powertrain,
     s: Steps,
@@ -182,7 +190,7 @@ def engine_block(
     """
     veh, gb, eng, r = pt.vehicle, pt.gearbox, pt.engine, s.tyre_radius_m
     f_front, ww, w_in, t_in, w_e, t_aux = _coupled(pt, s, front_share, gear)
-    wot = eng.max_torque_n_m(w_e)
+    wot = _drive_wot(pt, w_e, gear)
     p2r = veh.p2_ratio
     w_p2 = p2r * w_in
     if engine_only or veh.p2_motor is None:
@@ -274,7 +282,7 @@ def engine_only_cost_fields(
     veh, gb, eng, r = pt.vehicle, pt.gearbox, pt.engine, s.tyre_radius_m
     share = np.asarray(front_share, dtype=float)
     f_front, ww, w_in, t_in, w_e, t_aux = _coupled(pt, s, share, gear)
-    shortfall = np.maximum(t_in + t_aux - eng.max_torque_n_m(w_e), 0.0)
+    shortfall = np.maximum(t_in + t_aux - _drive_wot(pt, w_e, gear), 0.0)
     wheel_torque = np.asarray(f_front, dtype=float) * r
     delivered = wheel_torque - shortfall * gb.total_ratio(gear) * gb.efficiency_frac
     t_clutch = gb.input_torque_n_m(delivered / r * r, ww, gear)
@@ -323,7 +331,7 @@ def parallel_cost_fields(
     share = np.asarray(front_share, dtype=float)
     gears = np.asarray(gear)
     f_front, ww, w_in, t_in, w_e, t_aux = _coupled(pt, s, share, gear)
-    wot = eng.max_torque_n_m(w_e)
+    wot = _drive_wot(pt, w_e, gear)
     w_p2 = p2r * w_in
     t_clutch = np.asarray(engine_torque_frac) * wot - t_aux
     t_p2_req = (t_in - t_clutch) / p2r

@@ -16,7 +16,7 @@ afterwards (`hevsize.evaluator.limits`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -200,14 +200,24 @@ def standstill_blocks(pt: Powertrain, idle: bool = False) -> list[AxisBlock]:
 
 
 def make_set(
-    pt: Powertrain, index: IntArray, s: Steps, points: BlockCandidates, soc_ref: float
+    pt: Powertrain,
+    index: IntArray,
+    s: Steps,
+    points: BlockCandidates,
+    soc_ref: float,
+    soc_feasible: float | None = None,
 ) -> CandidateSet:
-    """Attach the cost ingredients to a group's candidates (`s` flat, `points` (k, C))."""
+    """Attach the cost ingredients to a group's candidates (`s` flat, `points` (k, C)).
+
+    The battery's feasibility is judged at `soc_feasible` where given (braking: the SOC of
+    the loosest charge limit, see `traction_blocks`' caller), else at `soc_ref`."""
     pack: BatteryPack | None = pt.vehicle.battery
     lhv = pt.vehicle.fuel.lhv_j_per_kg
     power = np.asarray(points["battery_power_w"])
     battery = at_reference(pack, power, soc_ref)
     components = np.asarray(points["feasible"])
+    if soc_feasible is not None and pack is not None:
+        battery = replace(battery, feasible=at_reference(pack, power, soc_feasible).feasible)
     feasible = components & battery.feasible
     points = points.with_feasible(feasible)
     deficit_w = np.asarray(points["deficit_force_n"]) * s.speed_m_per_s[:, np.newaxis]
@@ -265,15 +275,24 @@ def candidate_sets(
     if braking.size:
         conventional = pt.arch is Architecture.conventional
         idle = conventional if engine_idle_braking is None else engine_idle_braking
-        limit = _charge_limit(pt.vehicle.battery, soc_ref)
+        soc_loose, limit = regen_charge_limit(pt.vehicle.battery)
         s = steps.subset(braking, column=False)
         both = idle_candidates and not idle and pt.vehicle.engine is not None
         states = (idle, True) if both else (idle,)
         points = BlockCandidates.single(pt, s, *braking_blocks(pt, s, limit, *states))
-        sets.append(make_set(pt, braking, s, points, soc_ref))
+        sets.append(make_set(pt, braking, s, points, soc_ref, soc_loose))
     return sets
 
 
-def _charge_limit(pack: BatteryPack | None, soc_ref: float) -> float:
-    """Charge power limit [W, <= 0] at the reference SOC (0 without a battery)."""
-    return 0.0 if pack is None else float(pack.max_charge_power_w(soc_ref))
+def regen_charge_limit(pack: BatteryPack | None) -> tuple[float | None, float]:
+    """(SOC, charge power limit [W, <= 0]) the braking points are built with: the loosest
+    of the SOC window (`BatteryPack.loosest_charge_limit`); (None, 0) without a battery.
+
+    Braking has no choice to make, so it regenerates as much as the pack could take at
+    any SOC of its window, and `hevsize.evaluator.limits` cuts each step back to the
+    limit at its actual SOC. (At the reference SOC instead, a 48 V pack whose actual SOC
+    ran below it lost up to ~6 % of the braking energy to the friction brakes.)
+    """
+    if pack is None:
+        return None, 0.0
+    return pack.loosest_charge_limit

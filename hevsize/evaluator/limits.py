@@ -5,8 +5,10 @@ limits ``max_charge_power_w(SOC_k) <= P_k <= max_discharge_power_w(SOC_k)``. Ste
 them are re-evaluated and the trace is redone (a few fixed-point passes; the recurrence is
 causal, so each pass only makes later steps more feasible):
 
-- braking steps: `braking.braking_block` with the per-step charge limit (regeneration
-  scaled down, the rest on the friction brakes);
+- braking steps (built at the window's loosest charge limit): first, all at once, held to
+  the limit of their actual SOC (`_braking_at_actual_limits`), then as any other step:
+  `braking.braking_block` with the per-step charge limit (regeneration scaled down, the
+  rest on the friction brakes);
 - traction steps over the discharge limit (when the strategy can re-evaluate its choice,
   `Repair`): the chosen candidate at a wheel force scaled down by bisection until the
   terminal power meets the limit; the force not delivered is a deficit (`unmet`);
@@ -26,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hevsize.evaluator.axes import BlockCandidates
-from hevsize.evaluator.battery_path import BatteryTrace, ReferenceBattery
+from hevsize.evaluator.battery_path import BatteryTrace, ReferenceBattery, limited_powers
 from hevsize.evaluator.braking import braking_block
 from hevsize.evaluator.candidates import (
     DEFICIT_PENALTY,
@@ -111,11 +113,18 @@ def enforce_battery_limits(
     pack = pt.vehicle.battery
     if pack is None:
         return points, 0
-    for n_pass in range(_PASSES):
+    original = points
+    regen = np.flatnonzero((points["mode"] == Mode.braking) & (points["battery_power_w"] < 0.0))
+    changed_passes = 0
+    for _ in range(_PASSES):
+        # The braking steps from their own points, held to the limits of the SOC that the
+        # other steps (as repaired so far) leave them.
+        points, regen_cut = _braking_at_actual_limits(pt, steps, points, original, regen, tracer)
         power, tr = tracer(points)
         bad = ~tr.feasible
         if not np.any(bad):
-            return points, n_pass
+            return points, changed_passes + int(regen_cut)
+        changed_passes += 1
         soc = tr.soc_frac[:-1]
         start_w = power - points["battery_power_w"]
         mode = points["mode"]
@@ -158,8 +167,48 @@ def enforce_battery_limits(
             points = _replace_rows(points, charging, new)
             changed = True
         if not changed:
-            return points, n_pass
-    return points, _PASSES
+            return points, changed_passes
+    return points, changed_passes
+
+
+def _braking_at_actual_limits(
+    pt: Powertrain,
+    steps: Steps,
+    points: OperatingPoints,
+    original: OperatingPoints,
+    rows: IntArray,
+    tracer: Tracer,
+) -> tuple[OperatingPoints, bool]:
+    """`points` with the regenerating steps `rows` taken from `original` (built at the
+    window's loosest charge limit, `hevsize.evaluator.candidates.regen_charge_limit`) and
+    held to the charge limit of their actual SOC, and whether any limit binds.
+
+    The SOC depends on the regeneration cut before, so the clipped powers
+    ``P_k = max(P_k, max_charge_power_w(SOC_k))`` on those steps are solved as a fixed
+    point with their SOC (`battery_path.limited_powers`), then each step whose clip binds
+    is rebuilt once by `braking.braking_block` at its limit. (Cutting each step at the SOC
+    of one trace instead leaves the later steps at the limits of a SOC that the earlier
+    cuts no longer reach.)
+    """
+    pack = pt.vehicle.battery
+    assert pack is not None
+    if not rows.size:
+        return points, False
+    own_points = OperatingPoints(
+        {n: np.broadcast_to(v, original.shape)[rows] for n, v in original.arrays.items()}
+    )
+    points = _replace_rows(points, rows, own_points)
+    power, tr = tracer(points)
+    own = power[rows]
+    clipped, _ = limited_powers(pack, power, steps.dt_s, float(tr.soc_frac[0]), rows)
+    bound = np.flatnonzero(clipped[rows] > own)
+    if not bound.size:
+        return points, False
+    cut = rows[bound]
+    start_w = power[cut] - points["battery_power_w"][cut]
+    s = steps.subset(cut, column=False)
+    new_points = braking_block(pt, s, clipped[cut] - start_w, points["engine_on"][cut])
+    return _replace_rows(points, cut, new_points), True
 
 
 def candidate_rescale(

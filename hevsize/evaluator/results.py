@@ -240,6 +240,7 @@ class CycleResult:
             "engine_starts": float(self.engine_starts),
             "regen_recovered_frac": self.regen_recovered_frac,
             "unmet_energy_j": self.unmet.energy_j,
+            "infeasible_steps": float(self.infeasible_steps),
             "audit_relative_residual": self.audit.relative_residual,
         }
 

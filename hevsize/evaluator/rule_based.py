@@ -36,6 +36,7 @@ from hevsize.evaluator.candidates import (
     DEFICIT_PENALTY,
     INFEASIBLE_COST_W,
     CandidateGrid,
+    regen_charge_limit,
     step_groups,
 )
 from hevsize.evaluator.limits import enforce_battery_limits
@@ -210,11 +211,7 @@ def _options(pt: Powertrain, steps: Steps, params: RuleBasedParams) -> list[Oper
     n, s = steps.n_steps, steps.subset(traction)
     flat_b = steps.subset(braking, column=False)
     flat_s = steps.subset(standstill, column=False)
-    limit = (
-        0.0
-        if pt.vehicle.battery is None
-        else float(pt.vehicle.battery.max_charge_power_w(pt.vehicle.battery.mid_window_soc_frac))
-    )
+    limit = regen_charge_limit(pt.vehicle.battery)[1]
     brake_off, brake_on = braking_blocks(pt, flat_b, limit, False, pt.vehicle.engine is not None)
     stand_off = standstill_block(pt, flat_s, False)
     stand_on = (

@@ -15,7 +15,7 @@ from hevsize.evaluator.assemble import (
     terminal_power_w,
     trace,
 )
-from hevsize.evaluator.battery_path import BatteryTrace
+from hevsize.evaluator.battery_path import BatteryTrace, limited_powers
 from hevsize.evaluator.candidates import CandidateSet, candidate_sets
 from hevsize.evaluator.dwell import EngineHold
 from hevsize.evaluator.ecms import (
@@ -26,7 +26,7 @@ from hevsize.evaluator.ecms import (
     solve_charge_sustaining,
 )
 from hevsize.evaluator.limits import Repair, candidate_rescale
-from hevsize.evaluator.paths import Powertrain, Steps
+from hevsize.evaluator.paths import FloatArray, Powertrain, Steps
 from hevsize.evaluator.points import OperatingPoints
 from hevsize.evaluator.reasons import ev_available
 from hevsize.evaluator.recurrence import adaptive_ecms_loop
@@ -155,7 +155,7 @@ def _hybrid(
     if charge_depleting:
         depleting, why = _held(hold, choose(sets, base), base)
         light = chosen_cost_fields(sets, depleting, n)
-        soc = trace(pt, terminal_power_w(pt, light, steps, start_energy_j), steps, soc0).soc_frac
+        soc = _limited_soc(pt, terminal_power_w(pt, light, steps, start_energy_j), steps, soc0)
         below = np.flatnonzero(soc[:-1] <= soc_target)
         diagnostics["cd_end_time_s"] = float(steps.time_s[below[0]]) if below.size else None
         if not below.size:
@@ -170,6 +170,20 @@ def _hybrid(
         return outcome  # s changed during the run: no single marginal value
     marginal = outcome.equivalence_factor * voc_ref_v
     return replace(outcome, fuel_per_charge_j_per_c=marginal)
+
+
+def _limited_soc(pt: Powertrain, power_w: FloatArray, steps: Steps, soc0: float) -> FloatArray:
+    """The SOC trace once every step is held within the battery's limits at its actual
+    SOC (`battery_path.limited_powers`).
+
+    `hevsize.evaluator.limits` does the same to the points afterwards (a braking step
+    re-evaluated at its limit draws the limit); the charge-sustaining correction aims at
+    this trace, else the regeneration cut there (braking points are built at the window's
+    loosest charge limit) would leave the NEC outside its band.
+    """
+    pack = pt.vehicle.battery
+    assert pack is not None
+    return limited_powers(pack, power_w, steps.dt_s, soc0)[1]
 
 
 def _charge_sustaining(
@@ -198,8 +212,9 @@ def _charge_sustaining(
         points = chosen_cost_fields(sets, choices, n)
         power = terminal_power_w(pt, points, steps, start_energy_j)
         tr = trace(pt, power, steps, soc0)
+        limited = _limited_soc(pt, power, steps, soc0)
         start = int(np.argmax(window > 0))
-        actual = (tr.soc_frac[start] - tr.soc_frac[-1]) * pack.capacity_ah * AH_TO_C
+        actual = (limited[start] - limited[-1]) * pack.capacity_ah * AH_TO_C
         fuel_j = (
             float(np.sum(points["fuel_rate_g_per_s"] * steps.dt_s))
             * 1e-3

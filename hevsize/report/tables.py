@@ -542,6 +542,8 @@ def _cycle_row(name: str, result: CycleResult, metrics: CycleMetrics | None) -> 
         },
         "regen recovered [%]": _pct(result.regen_recovered_frac),
         "unmet demand [Wh]": result.unmet.energy_j / units.WH_TO_J,
+        # steps whose chosen point lies outside a component envelope (nothing feasible)
+        "infeasible steps [-]": result.infeasible_steps,
         "audit residual [%]": _pct(result.audit.relative_residual),
     }
 

@@ -336,6 +336,14 @@ class VehicleFile(StrictModel):
             "traction": part("traction", self.traction.build),
             "brakes": part("brakes", self.brakes.build),
         }
+        floor = self.gearbox.min_drive_speed_rpm if self.gearbox else None
+        top = parts["engine"].max_speed_rad_per_s if parts["engine"] else None
+        if floor is not None and top is not None and floor * units.RPM_TO_RAD_PER_S >= top:
+            with building(source, "gearbox"):
+                raise ValueError(
+                    f"min_drive_speed_rpm: must be below the engine's maximum speed "
+                    f"({top / units.RPM_TO_RAD_PER_S:.0f} rpm)"
+                )
         with building(source, None):
             return Vehicle(
                 name=self.name,
