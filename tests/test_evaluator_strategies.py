@@ -16,6 +16,7 @@ from hevsize.errors import HevsizeError, InputError
 from hevsize.evaluator import (
     STEP_FIELDS,
     EcmsParams,
+    Mode,
     UnmetDemandError,
     evaluate,
     evaluate_batch,
@@ -161,6 +162,56 @@ def test_rule_based_is_charge_sustaining(arch: str) -> None:
     assert result.audit.relative_residual <= 1e-9
 
 
+@pytest.mark.parametrize("arch", ["p2", "mild48", "p2_p4"])
+def test_rule_based_parallel_hybrids_sustain_charge_on_the_highway(arch: str) -> None:
+    # Above the 60 km/h EV speed limit the engine runs, held in its torque band (>= 45 %
+    # of WOT): its surplus charged the test P2 to NEC -6.6 % on HWFET whatever the SOC
+    # thresholds. Above the SOC breakpoint the band's lower edge is 0 (load following).
+    result = evaluate(vehicle(arch), load_cycle("hwfet"), strategy="rule_based")
+    assert abs(result.nec_frac) <= 0.01 and result.diagnostics["converged"] is True
+    assert result.soc_in_window
+
+
+@pytest.mark.parametrize("cycle", ["hwfet", "us06", "wltc3b"])
+def test_rule_based_series_follows_the_load_and_sustains_charge(cycle: str) -> None:
+    # With its engine on (above the 60 km/h EV speed limit on most of HWFET) the series
+    # car ran one fixed generator point: the test vehicle charged to NEC -7.6 % on HWFET
+    # (-5.0 % on WLTC 3b) whatever the thresholds. The load follower's SOC-stepped bias
+    # lets the threshold search sustain the charge.
+    result = evaluate(vehicle("series"), load_cycle(cycle), strategy="rule_based")
+    assert abs(result.nec_frac) <= 0.01 and result.diagnostics["converged"] is True
+    assert result.soc_in_window and result.unmet.energy_j == 0.0
+    steps = result.steps
+    cap_w = 70e3  # the smaller of the 80 kW engine and the 70 kW generator
+    # Engine on below 60 % of the cap at the wheels, the battery covers only the
+    # follower's half grid step (2.5 %), its bias (5 %) or the latch's charge (10 %) and
+    # the accessories, never the demand: |P| <= 20 % of the cap + 2 kW.
+    light = (steps["mode"] == Mode.series) & (steps["wheel_power_w"] < 0.6 * cap_w)
+    assert light.sum() > 100
+    assert np.all(np.abs(steps["battery_power_w"][light]) <= 0.2 * cap_w + 2e3)
+
+
+def test_the_top_of_the_soc_window_ends_charging() -> None:
+    # A plug-in starting full (0.95) on HWFET: regeneration and engine charging stop at the
+    # window's top, as a battery management does (the rules had charged it to 0.960).
+    veh = vehicle("phev")
+    pack = veh.battery
+    assert pack is not None
+    for strategy in ("rule_based", "ecms"):
+        result = evaluate(veh, load_cycle("hwfet"), strategy=strategy)
+        assert result.soc_max_frac <= pack.soc_max_frac + 1e-9, strategy
+        assert result.soc_in_window and result.battery_limit_steps == 0
+        assert abs(result.audit.relative_residual) <= 1e-9
+    # The window limit by hand: from SOC 0.9499 over 1 s, the charge that ends at 0.95.
+    soc, dt = 0.9499, 1.0
+    limit = float(pack.max_charge_power_in_window_w(soc, dt))
+    current, _ = pack.current_a(limit, soc)
+    assert float(pack.soc_step(soc, current, dt)) == pytest.approx(0.95, abs=1e-12)
+    assert limit > float(pack.max_charge_power_w(soc))  # tighter than the cells' limit here
+    assert float(pack.max_charge_power_in_window_w(0.95, dt)) == 0.0
+    assert float(pack.max_charge_power_in_window_w(0.5, dt)) == float(pack.max_charge_power_w(0.5))
+
+
 def test_fixed_equivalence_factor_zero_is_used() -> None:
     # 0.0 is a value (battery energy free), not "unset".
     free = evaluate(
@@ -188,10 +239,10 @@ def test_rule_based_keeps_the_shipped_hybrids_inside_their_soc_window(name: str)
     for cycle in ("udds", "hwfet", "us06", "wltc3b"):
         result = evaluate(vehicle, load_cycle(cycle), strategy="rule_based")
         assert result.soc_in_window, (cycle, result.soc_min_frac, result.soc_max_frac)
-        # Within 2 % NEC: the rules' threshold search reaches 1 % on 10 of these 12 runs;
-        # on HWFET the engine band's surplus charges the mild hybrid and series car
-        # whatever the thresholds (-1.2 %, +1.1 %).
-        assert abs(result.nec_frac) <= 0.02, (cycle, result.nec_frac)
+        # SAE J1711's 1 % on all 12 (before the engine band stepped down at a high SOC and
+        # the series car followed the load, its engine surplus charged the mild hybrid and
+        # the series car on HWFET whatever the thresholds: -1.4 %, -1.3 % on US06).
+        assert abs(result.nec_frac) <= 0.01, (cycle, result.nec_frac)
 
 
 def test_rule_based_series_charging_of_a_p2_p4_charges() -> None:

@@ -217,3 +217,20 @@ def test_mass_loop_that_does_not_converge_is_named_so(monkeypatch: pytest.Monkey
     assert result.verdict == "infeasible"
     assert result.binding_constraint == "mass_not_converged"
     assert "did not converge" in result.message and result.vehicle is None
+
+
+def test_designed_gearbox_takes_the_minimum_drive_speed_option() -> None:
+    from hevsize.sizing.components import build_design
+
+    path = next(p for p in SPECS if "p2_hybrid_sedan" in p.name)
+    first = sized(path)
+    targets = load_targets_file(path).to_design_targets()
+    floor = 1200 * units.RPM_TO_RAD_PER_S
+    own = dataclasses.replace(
+        targets, options=dataclasses.replace(targets.options, min_drive_speed_rad_per_s=floor)
+    )
+    design = build_design(own, first.sizes)
+    assert design.vehicle.gearbox is not None
+    assert design.vehicle.gearbox.min_drive_speed_rad_per_s == floor
+    assert first.vehicle is not None and first.vehicle.gearbox is not None
+    assert first.vehicle.gearbox.min_drive_speed_rad_per_s is None  # GTR 15 default

@@ -82,6 +82,14 @@ def test_budget_and_window_units(tmp_path: Path) -> None:
     assert (t.options.soc_min_frac, t.options.soc_max_frac) == pytest.approx((0.15, 0.90))
 
 
+def test_min_drive_speed_reaches_the_options(tmp_path: Path) -> None:
+    data = {**EXAMPLE, "design": {"min_drive_speed_rpm": 1200}}
+    t = load_targets_file(write(tmp_path, data)).to_design_targets()
+    assert t.options.min_drive_speed_rad_per_s == pytest.approx(1200 * units.RPM_TO_RAD_PER_S)
+    default = load_targets_file(write(tmp_path, EXAMPLE)).to_design_targets()
+    assert default.options.min_drive_speed_rad_per_s is None
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [

@@ -329,6 +329,21 @@ class BatteryPack:
         current = np.maximum(np.minimum(i_max, (v_max - voc) / r), 0.0)
         return np.asarray(-(voc * current + r * current**2), dtype=float)
 
+    def max_charge_power_in_window_w(self, soc_frac: ArrayLike, dt_s: ArrayLike) -> FloatArray:
+        """`max_charge_power_w`, and no more than brings the SOC to ``soc_max_frac`` over a
+        step of ``dt_s`` [W, <= 0]: the battery management ends charging at the top of the
+        usable window (0 at or above it).
+
+        The window current ``I_w = (soc_max - SOC) Q / (eta_c dt)`` (`soc_step` solved for
+        ``SOC' = soc_max``) at the terminal power ``-(Voc I_w + R_chg I_w²)``.
+        """
+        soc = np.asarray(soc_frac, dtype=float)
+        room = np.maximum(self.soc_max_frac - soc, 0.0)
+        current = room * AH_TO_C * self.capacity_ah
+        current = current / (self.cell.coulombic_efficiency_frac * np.asarray(dt_s, dtype=float))
+        window = -(self.voc_v(soc) * current + self.resistance_ohm(soc, True) * current**2)
+        return np.asarray(np.maximum(self.max_charge_power_w(soc), window), dtype=float)
+
     def terminal_voltage_v(self, current_a: ArrayLike, soc_frac: ArrayLike) -> FloatArray:
         """Terminal voltage ``Voc − I R`` [V] (R by the sign of the current)."""
         i = np.asarray(current_a, dtype=float)

@@ -24,6 +24,8 @@ from hevsize.evaluator.recurrence import soc_recurrence
 
 #: Picard sweeps of the SOC fixed point before falling back to the explicit time loop.
 _MAX_SWEEPS = 40
+#: SOC a charging step may end above the top of the window (rounding) [-].
+WINDOW_TOL_FRAC = 1e-9
 
 
 @dataclass(frozen=True)
@@ -208,6 +210,9 @@ def battery_trace(
     voc, resistance = pack.voc_v(start), pack.resistance_ohm(start, charging)
     current, real = _current(power_w, voc, resistance)
     feasible = real & pack._within_limits(current, voc, resistance)
+    # The battery management ends charging at the top of the window (to a 1e-9 SOC
+    # rounding margin, as `CycleResult.soc_in_window`).
+    feasible &= (current >= 0.0) | (soc[1:] <= pack.soc_max_frac + WINDOW_TOL_FRAC)
     return BatteryTrace(
         soc, current, voc, voc - current * resistance, resistance, power_w, feasible
     )
@@ -223,7 +228,8 @@ def limited_powers(
     """Terminal powers held within the pack's limits at their own actual SOC, and that SOC
     trace (``steps + 1`` values).
 
-    ``P'_k = clip(P_k, max_charge_power_w(SOC_k), max_discharge_power_w(SOC_k))`` with
+    ``P'_k = clip(P_k, max_charge_power_in_window_w(SOC_k, dt_k), max_discharge_power_w(SOC_k))``
+    with
     ``SOC`` from ``P'`` (`battery_trace`'s recurrence): a fixed point, solved by the same
     causal Picard sweeps with the clip inside each sweep; the explicit time loop if they
     do not settle within `_MAX_SWEEPS`. With `rows`, only those steps are clipped, and only
@@ -232,9 +238,11 @@ def limited_powers(
 
     def clip(power: FloatArray, soc: FloatArray) -> FloatArray:
         if rows is None:
-            return np.clip(power, pack.max_charge_power_w(soc), pack.max_discharge_power_w(soc))
+            lo = pack.max_charge_power_in_window_w(soc, dt_s)
+            return np.clip(power, lo, pack.max_discharge_power_w(soc))
         out = power.copy()
-        out[rows] = np.maximum(power[rows], pack.max_charge_power_w(soc[rows]))
+        lo = pack.max_charge_power_in_window_w(soc[rows], dt_s[rows])
+        out[rows] = np.maximum(power[rows], lo)
         return out
 
     soc = np.full(power_w.size + 1, soc0)
@@ -250,7 +258,8 @@ def limited_powers(
     selected[np.arange(power_w.size) if rows is None else rows] = True
     for k in range(power_w.size):
         if selected[k]:
-            clipped[k] = max(clipped[k], float(pack.max_charge_power_w(soc[k])))
+            lo = float(pack.max_charge_power_in_window_w(soc[k], dt_s[k]))
+            clipped[k] = max(clipped[k], lo)
             if rows is None:
                 clipped[k] = min(clipped[k], float(pack.max_discharge_power_w(soc[k])))
         current, _ = pack.current_a(clipped[k], soc[k])

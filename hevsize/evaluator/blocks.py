@@ -383,14 +383,19 @@ def parallel_cost_fields(
 
 
 def series_block(
-    pt: Powertrain, s: Steps, front_share: ArrayLike, point: ArrayLike
+    pt: Powertrain,
+    s: Steps,
+    front_share: ArrayLike,
+    point: ArrayLike,
+    table: tuple[FloatArray, FloatArray] | None = None,
 ) -> OperatingPoints:
-    """Series charge: the engine at efficient point `point` drives the generator (the P2
-    with the gearbox in neutral, or the series generator); the e-axles propel."""
+    """Series charge: the engine at efficient point `point` (of `table`, default
+    `Powertrain.series_operating_points`) drives the generator (the P2 with the gearbox in
+    neutral, or the series generator); the e-axles propel."""
     veh = pt.vehicle
     assert pt.generator is not None
     machine, ratio = pt.generator
-    speeds, torques = pt.series_operating_points
+    speeds, torques = pt.series_operating_points if table is None else table
     w_e = speeds[np.asarray(point)]
     t_e = torques[np.asarray(point)]
     fuel, ok = engine_fuel(pt.engine, w_e, t_e)

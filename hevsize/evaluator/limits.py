@@ -1,9 +1,10 @@
 """The battery power limits at the actual SOC, enforced on the chosen points.
 
 A strategy chooses with the battery at a reference SOC; the SOC trace then gives the real
-limits ``max_charge_power_w(SOC_k) <= P_k <= max_discharge_power_w(SOC_k)``. Steps beyond
-them are re-evaluated and the trace is redone (a few fixed-point passes; the recurrence is
-causal, so each pass only makes later steps more feasible):
+limits ``max_charge_power_in_window_w(SOC_k, dt_k) <= P_k <= max_discharge_power_w(SOC_k)``
+(the cells' current and voltage limits, and no charging past the top of the SOC window).
+Steps beyond them are re-evaluated and the trace is redone (a few fixed-point passes; the
+recurrence is causal, so each pass only makes later steps more feasible):
 
 - braking steps (built at the window's loosest charge limit): first, all at once, held to
   the limit of their actual SOC (`_braking_at_actual_limits`), then as any other step:
@@ -131,7 +132,8 @@ def enforce_battery_limits(
         braking = np.flatnonzero(bad & (mode == Mode.braking))
         changed = False
         if braking.size:
-            limit = pack.max_charge_power_w(soc[braking]) - start_w[braking]
+            limit = pack.max_charge_power_in_window_w(soc[braking], steps.dt_s[braking])
+            limit = limit - start_w[braking]
             s = steps.subset(braking, column=False)
             new = braking_block(pt, s, limit, points["engine_on"][braking])
             points = _replace_rows(points, braking, new)
@@ -144,7 +146,8 @@ def enforce_battery_limits(
         charging = np.flatnonzero(bad & (power < 0.0) & moving | (at_rest & (rescale is not None)))
         resting = np.flatnonzero(at_rest) if rescale is None else np.zeros(0, np.intp)
         if resting.size:
-            limit = pack.max_charge_power_w(soc[resting]) - start_w[resting]
+            limit = pack.max_charge_power_in_window_w(soc[resting], steps.dt_s[resting])
+            limit = limit - start_w[resting]
             new = _fresh_standstill(pt, steps, resting).within_charge(resting, limit)
             points = _replace_rows(points, resting, new)
             changed = True
@@ -153,7 +156,7 @@ def enforce_battery_limits(
             # A strategy without candidates (rule-based): the least-deficit, least-fuel
             # candidate of the grid within the limit, else the least drawing one, scaled.
             rows = np.union1d(traction, charging)
-            lo = pack.max_charge_power_w(soc[rows]) - start_w[rows]
+            lo = pack.max_charge_power_in_window_w(soc[rows], steps.dt_s[rows]) - start_w[rows]
             hi = pack.max_discharge_power_w(soc[rows]) - start_w[rows]
             repair = _fresh_candidates(pt, steps, rows, lo, hi, points["engine_on"][rows])
         if repair is not None and traction.size:
@@ -162,7 +165,8 @@ def enforce_battery_limits(
             points = _replace_rows(points, traction, new)
             changed = True
         if repair is not None and charging.size:
-            limit = pack.max_charge_power_w(soc[charging]) - start_w[charging]
+            limit = pack.max_charge_power_in_window_w(soc[charging], steps.dt_s[charging])
+            limit = limit - start_w[charging]
             new = repair.within_charge(charging, limit)
             points = _replace_rows(points, charging, new)
             changed = True
@@ -184,11 +188,11 @@ def _braking_at_actual_limits(
     held to the charge limit of their actual SOC, and whether any limit binds.
 
     The SOC depends on the regeneration cut before, so the clipped powers
-    ``P_k = max(P_k, max_charge_power_w(SOC_k))`` on those steps are solved as a fixed
-    point with their SOC (`battery_path.limited_powers`), then each step whose clip binds
-    is rebuilt once by `braking.braking_block` at its limit. (Cutting each step at the SOC
-    of one trace instead leaves the later steps at the limits of a SOC that the earlier
-    cuts no longer reach.)
+    ``P_k = max(P_k, max_charge_power_in_window_w(SOC_k, dt_k))`` on those steps are solved
+    as a fixed point with their SOC (`battery_path.limited_powers`), then each step whose
+    clip binds is rebuilt once by `braking.braking_block` at its limit. (Cutting each step
+    at the SOC of one trace instead leaves the later steps at the limits of a SOC that the
+    earlier cuts no longer reach.)
     """
     pack = pt.vehicle.battery
     assert pack is not None

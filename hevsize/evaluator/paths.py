@@ -138,11 +138,19 @@ class Powertrain:
     @cached_property
     def series_operating_points(self) -> tuple[FloatArray, FloatArray]:
         """Engine (speed, torque) of the series-charge points: see `efficient_points`."""
+        return self._efficient(SERIES_POWER_LEVELS_FRAC)
+
+    @cached_property
+    def follow_operating_points(self) -> tuple[FloatArray, FloatArray]:
+        """Engine (speed, torque) of the load-follower points (`FOLLOW_POWER_LEVELS_FRAC`)."""
+        return self._efficient(FOLLOW_POWER_LEVELS_FRAC)
+
+    def _efficient(self, levels: tuple[float, ...]) -> tuple[FloatArray, FloatArray]:
         if self.generator is None:
             return np.zeros(0), np.zeros(0)
         machine, ratio = self.generator
         cap = min(self.engine.max_power_w, machine.peak_power_w)
-        return efficient_points(self.engine, machine, ratio, cap)
+        return efficient_points(self.engine, machine, ratio, cap, levels)
 
     @cached_property
     def drive_speed_floor_rad_per_s(self) -> FloatArray:
@@ -181,15 +189,22 @@ class Powertrain:
 
 #: Shares of the smaller of (engine, generator) peak power at which series charging runs.
 SERIES_POWER_LEVELS_FRAC: tuple[float, ...] = (0.25, 0.45, 0.65)
+#: Power levels of a series hybrid's load follower (rule-based): 10 % to 100 % in 5 %
+#: steps of the same cap, so the battery covers at most half a step (a few kW).
+FOLLOW_POWER_LEVELS_FRAC: tuple[float, ...] = tuple(round(0.1 + 0.05 * k, 2) for k in range(19))
 
 
 @lru_cache(maxsize=64)
 def efficient_points(
-    engine: EngineMap, machine: MotorMap, ratio: float, cap_w: float
+    engine: EngineMap,
+    machine: MotorMap,
+    ratio: float,
+    cap_w: float,
+    levels: tuple[float, ...] = SERIES_POWER_LEVELS_FRAC,
 ) -> tuple[FloatArray, FloatArray]:
-    """Engine points of least BSFC at the series-charge power levels.
+    """Engine points of least BSFC at the power levels `levels` (shares of `cap_w`).
 
-    For each power ``P_k = level_k * cap_w`` (`SERIES_POWER_LEVELS_FRAC`) the speed on a
+    For each power ``P_k = level_k * cap_w`` (`SERIES_POWER_LEVELS_FRAC` by default) the speed on a
     grid of 64 running speeds (and within the generator's speed range) whose torque
     ``P_k / w`` lies under WOT and within the generator's generating torque at ``ratio w``,
     and has the least BSFC: the engine's optimal operating line (Guzzella & Sciarretta,
@@ -198,7 +213,7 @@ def efficient_points(
     """
     top = min(engine.max_speed_rad_per_s, machine.max_speed_rad_per_s / ratio)
     speed = np.linspace(engine.min_speed_rad_per_s, top, 64)[:, np.newaxis]
-    power = np.asarray(SERIES_POWER_LEVELS_FRAC) * cap_w
+    power = np.asarray(levels) * cap_w
     torque = power / speed
     bsfc = engine.bsfc_g_per_kwh(speed, torque)
     generating = torque / ratio <= -machine.max_gen_torque_n_m(ratio * speed)

@@ -57,6 +57,8 @@ class PackTable:
     max_charge_a: FloatArray
     min_voltage_v: FloatArray
     max_voltage_v: FloatArray
+    #: Top of the usable SOC window [-], per design (no charging past it).
+    soc_max_frac: FloatArray
 
     @classmethod
     def from_packs(cls, packs: list[BatteryPack]) -> PackTable:
@@ -75,6 +77,7 @@ class PackTable:
             max_charge_a=np.array([p.cell.max_charge_current_a * p.n_parallel for p in packs]),
             min_voltage_v=np.array([p.cell.min_voltage_v * p.n_series for p in packs]),
             max_voltage_v=np.array([p.cell.max_voltage_v * p.n_series for p in packs]),
+            soc_max_frac=np.array([p.soc_max_frac for p in packs]),
         )
 
     def soc_change(self, power_w: FloatArray, soc: FloatArray, dt_s: float) -> FloatArray:
@@ -308,6 +311,7 @@ class _PackCurves:
     max_charge_a: float
     min_voltage_v: float
     max_voltage_v: float
+    soc_max_frac: float
 
     @classmethod
     def of(cls, table: PackTable, d: int) -> _PackCurves:
@@ -323,6 +327,7 @@ class _PackCurves:
             float(table.max_charge_a[d]),
             float(table.min_voltage_v[d]),
             float(table.max_voltage_v[d]),
+            float(table.soc_max_frac[d]),
         )
 
     def _cell(self, soc: float) -> tuple[int, float]:
@@ -341,10 +346,11 @@ class _PackCurves:
         return self._change(power_w, voc, (1 - w) * r_ohm[i] + w * r_ohm[i + 1], dt_s)
 
     def limited_soc_change(self, power_w: float, soc: float, dt_s: float) -> float:
-        """`soc_change` of `power_w` clipped to ``[max_charge_power_w(soc),
+        """`soc_change` of `power_w` clipped to ``[max_charge_power_in_window_w(soc, dt),
         max_discharge_power_w(soc)]`` (`BatteryPack`'s expressions on this table's Voc and
-        R): the power the limits leave a step, which `limits.enforce_battery_limits` then
-        gives the chosen point, so that the rules steer by the SOC the pack will have."""
+        R; the window's top as the SOC change it leaves): the power the limits leave a
+        step, which `limits.enforce_battery_limits` then gives the chosen point, so that
+        the rules steer by the SOC the pack will have."""
         # `_cell`, inlined: this runs once per step and rule run.
         grid = self.soc_grid
         i = min(max(bisect.bisect_right(grid, soc) - 1, 0), len(grid) - 2)
@@ -360,6 +366,7 @@ class _PackCurves:
             r = (1 - w) * self.r_chg_ohm[i] + w * self.r_chg_ohm[i + 1]
             current = max(min(self.max_charge_a, (self.max_voltage_v - voc) / r), 0.0)
             power_w = max(power_w, -(voc * current + r * current**2))
+            return min(self._change(power_w, voc, r, dt_s), max(self.soc_max_frac - soc, 0.0))
         return self._change(power_w, voc, r, dt_s)
 
     def _change(self, power_w: float, voc: float, r: float, dt_s: float) -> float:

@@ -11,7 +11,8 @@ ch. 4; Guzzella & Sciarretta 2013, sec. 7.2):
   ``soc_charge_on``, off above ``soc_charge_off``;
 - otherwise parallel: the engine brake torque held in ``engine_band_frac`` of WOT in the
   gear of least engine-only fuel, the P2 filling the rest; the rear share of the wheel force
-  stepped in SOC (``rear_share_soc_frac`` breakpoints, ``rear_share_frac`` levels);
+  stepped in SOC (``rear_share_soc_frac`` breakpoints, ``rear_share_frac`` levels); a
+  series hybrid follows the load on its efficient series points instead;
 - the engine stays on at least ``min_engine_on_s`` and off at least ``min_engine_off_s``
   (unless EV cannot meet the demand).
 
@@ -68,8 +69,22 @@ class RuleBasedParams:
         Charge latch set below ``CS + on``, released above ``CS + off`` [-].
     engine_band_frac
         Efficient engine torque band, shares of WOT (low, high) [-].
+    engine_band_low_high_soc_frac
+        The band's lower edge with the SOC above every breakpoint of
+        ``rear_share_soc_offset_frac`` [-] (it steps down from ``engine_band_frac[0]``
+        over the levels): there the engine follows the load instead of charging with
+        its surplus, which on HWFET, above the EV speed limit, charged the test P2 hybrid
+        to NEC -6.6 % whatever the thresholds.
     series_point
-        Index of the series-charge point (`paths.SERIES_POWER_LEVELS_FRAC`).
+        Index of the series-charge point (`paths.SERIES_POWER_LEVELS_FRAC`) of a hybrid
+        whose engine also drives the wheels, and of a series hybrid charging at rest.
+    series_charge_frac
+        A series hybrid's charge latch: the load follower charges the battery by this
+        share of the smaller of the engine and generator peak powers [-].
+    series_follow_bias_frac
+        A series hybrid's engine on without the latch: the load follower's battery power
+        target runs from ``-bias`` (charging, SOC below every breakpoint of
+        ``rear_share_soc_offset_frac``) to ``+bias`` (above all), shares of that cap [-].
     through_road_charge_share_frac
         P4 charging: the rear machine generates this share of the wheel force [-].
     rear_share_soc_offset_frac, rear_share_frac
@@ -86,7 +101,10 @@ class RuleBasedParams:
     soc_charge_on_offset_frac: float = -0.06
     soc_charge_off_offset_frac: float = -0.01
     engine_band_frac: tuple[float, float] = (0.45, 0.85)
+    engine_band_low_high_soc_frac: float = 0.0
     series_point: int = 1
+    series_charge_frac: float = 0.1
+    series_follow_bias_frac: float = 0.05
     through_road_charge_share_frac: float = 0.2
     rear_share_soc_offset_frac: tuple[float, ...] = (0.0,)
     rear_share_frac: tuple[float, ...] = (0.1, 0.4)
@@ -178,6 +196,26 @@ def _engine_option(
     return OperatingPoints({n: np.where(use, both[n], picked[n]) for n in both.arrays})
 
 
+def _series_follow_option(pt: Powertrain, s: Steps, target_w: float) -> OperatingPoints:
+    """A series hybrid's engine point: the load-follower point
+    (`Powertrain.follow_operating_points`, 10-100 % of the cap on the engine's efficient
+    line, `paths.efficient_points`) that meets the demand with the battery power nearest
+    `target_w` (0 without the charge latch, a charge with it; least deficit where none
+    meets the demand): a power follower (Guzzella & Sciarretta 2013, sec. 7.2).
+
+    A fixed series point instead charged on every highway step above the EV speed limit
+    (the shipped series compact's rules would have charged its pack to SOC 1.3 over HWFET,
+    held at the top of the window) and, latched on a low SOC, discharged on US06's hard
+    accelerations."""
+    share = 1.0 if pt.vehicle.rear_axle is None else 0.0
+    table = pt.follow_operating_points
+    points = series_block(pt, s, share, np.arange(table[0].size), table)
+    deficit = points["deficit_force_n"] * s.speed_m_per_s
+    cost = np.abs(points["battery_power_w"] - target_w) + DEFICIT_PENALTY * deficit
+    cost = cost + np.where(points["feasible"], 0.0, INFEASIBLE_COST_W)
+    return points.take(np.argmin(cost, axis=1))
+
+
 def _charge_option(pt: Powertrain, s: Steps, params: RuleBasedParams) -> OperatingPoints:
     """Series charging (P4 propels), or P4 through-the-road charging, or parallel.
 
@@ -223,6 +261,14 @@ def _options(pt: Powertrain, steps: Steps, params: RuleBasedParams) -> list[Oper
     if pt.vehicle.engine is None:
         assert ev is not None
         charge, parallel = ev, [ev] * len(params.rear_share_frac)
+    elif pt.arch is Architecture.series:
+        cap_w = min(pt.engine.max_power_w, pt.generator[0].peak_power_w) if pt.generator else 0.0
+        charge = _series_follow_option(pt, s, -params.series_charge_frac * cap_w)
+        # The rear-share levels, stepped in SOC, become the follower's bias: charging a
+        # little below the breakpoints, discharging a little above (a SOC feedback).
+        bias = params.series_follow_bias_frac * cap_w
+        levels = np.linspace(-bias, bias, len(params.rear_share_frac))
+        parallel = [_series_follow_option(pt, s, float(b)) for b in levels]
     elif not pt.arch.engine_drives_wheels:
         charge = _charge_option(pt, s, params)
         parallel = [charge] * len(params.rear_share_frac)
@@ -230,7 +276,13 @@ def _options(pt: Powertrain, steps: Steps, params: RuleBasedParams) -> list[Oper
         rear = (
             params.rear_share_frac if pt.vehicle.rear_axle else (0.0,) * len(params.rear_share_frac)
         )
-        parallel = [_engine_option(pt, s, r, params.engine_band_frac) for r in rear]
+        # The band's lower edge steps down with the SOC levels, to `engine_band_low_high_soc_frac`
+        # above every breakpoint: a full pack stops charging from the engine's surplus.
+        low, high = params.engine_band_frac
+        lows = np.linspace(low, min(low, params.engine_band_low_high_soc_frac), len(rear))
+        parallel = [
+            _engine_option(pt, s, r, (float(lo), high)) for r, lo in zip(rear, lows, strict=True)
+        ]
         charge = _charge_option(pt, s, params) if pt.vehicle.battery else parallel[0]
     on_traction = [charge, *parallel]
     off = ev if ev is not None else parallel[0]

@@ -280,6 +280,7 @@ def build_design(targets: DesignTargets, sizes: ComponentSizes, name: str = "") 
             efficiency_frac=options.gearbox_efficiency_frac,
             shift_time_s=options.shift_time_s,
             mass_kg=breakdown.gearbox_kg,
+            min_drive_speed_rad_per_s=options.min_drive_speed_rad_per_s,
         )
     vehicle = Vehicle(
         name=name or targets.name,

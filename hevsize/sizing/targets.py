@@ -135,6 +135,10 @@ class DesignOptions:
         Mesh efficiencies of the gearbox path and of an e-axle reduction [-].
     shift_time_s
         Torque interruption per upshift [s].
+    min_drive_speed_rad_per_s
+        Lowest loaded engine speed above second gear [rad/s]
+        (`hevsize.components.transmission.Gearbox.min_drive_speed_rad_per_s`; None: UN
+        GTR No. 15's default for the engine).
     design_top_speed_m_per_s
         Top speed used for the ratios when no top-speed target is given [m/s].
     fuel_tank_m3
@@ -185,6 +189,7 @@ class DesignOptions:
     gearbox_efficiency_frac: float = 0.97
     reduction_efficiency_frac: float = 0.97
     shift_time_s: float = 0.3
+    min_drive_speed_rad_per_s: float | None = None
     design_top_speed_m_per_s: float = 180.0 * units.KPH_TO_M_PER_S
     fuel_tank_m3: float = 45.0 * units.L_TO_M3
     max_battery_energy_j: float = math.inf

@@ -282,6 +282,12 @@ class DesignSpec(EnergyManagementSpec):
     max_battery_kwh: float | None = Field(default=None, gt=0)
     payload_kg: float = Field(default=350.0, ge=0, lt=20000)
     shift_time_s: float = Field(default=0.3, ge=0, lt=3)
+    min_drive_speed_rpm: float | None = Field(
+        default=None,
+        ge=0,
+        lt=5000,
+        description="Lowest loaded engine speed above 2nd gear [rpm]; default: UN GTR 15.",
+    )
     margins_pct: dict[str, float] = Field(default_factory=dict)
     specific_masses: SpecificMassSpec = Field(default_factory=SpecificMassSpec)
     fuel: Literal["gasoline_e0", "gasoline_e10", "e85", "diesel_ulsd", "b20"] | None = Field(
@@ -445,6 +451,11 @@ class TargetsFile(StrictModel):
             gear_progression=d.gear_progression,
             top_gear_ratio=d.top_gear_ratio,
             shift_time_s=d.shift_time_s,
+            min_drive_speed_rad_per_s=(
+                None
+                if d.min_drive_speed_rpm is None
+                else d.min_drive_speed_rpm * units.RPM_TO_RAD_PER_S
+            ),
             fuel_tank_m3=d.fuel_tank_l * units.L_TO_M3,
             max_battery_energy_j=(
                 math.inf if d.max_battery_kwh is None else d.max_battery_kwh * units.KWH_TO_J
