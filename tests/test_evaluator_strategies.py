@@ -191,6 +191,17 @@ def test_rule_based_series_follows_the_load_and_sustains_charge(cycle: str) -> N
     assert np.all(np.abs(steps["battery_power_w"][light]) <= 0.2 * cap_w + 2e3)
 
 
+def test_the_window_guard_judges_the_trace_within_the_limits() -> None:
+    # From 0.78 (window top 0.80) the raw trace, with braking at the window's loosest
+    # charge limit, overshot the top (0.822) where the limited one, which the result
+    # follows, stays inside (0.795): the guard took over, the NEC went to 7.45 %, the
+    # corrected fuel to NaN.
+    result = evaluate(vehicle("p2_p4"), load_cycle("hwfet"), initial_soc_frac=0.78)
+    assert result.diagnostics["window_guard"] is False
+    assert abs(result.nec_frac) <= 0.01 and result.soc_in_window
+    assert np.isfinite(result.fuel_soc_corrected_kg)
+
+
 def test_the_top_of_the_soc_window_ends_charging() -> None:
     # A plug-in starting full (0.95) on HWFET: regeneration and engine charging stop at the
     # window's top, as a battery management does (the rules had charged it to 0.960).

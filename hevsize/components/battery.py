@@ -225,9 +225,11 @@ class BatteryPack:
     def loosest_charge_limit(self) -> tuple[float, float]:
         """(SOC [-], `max_charge_power_w` [W, < 0]) where the window accepts the most
         charge power: the most negative limit over 201 SOCs evenly spaced from
-        ``soc_min_frac`` to ``soc_max_frac`` (ends included). The current-limited branch
-        rises with ``Voc``, the voltage-limited one falls, so the extreme can be inside."""
-        soc = np.linspace(self.soc_min_frac, self.soc_max_frac, 201)
+        ``soc_min_frac`` to ``soc_max_frac`` (ends included) and the cell's breakpoints
+        inside the window. The current-limited branch rises with ``Voc``, the
+        voltage-limited one falls, so the extreme can be inside."""
+        lo, hi, nodes = self.soc_min_frac, self.soc_max_frac, self.cell.soc_frac
+        soc = np.union1d(np.linspace(lo, hi, 201), nodes[(nodes > lo) & (nodes < hi)])
         limit = self.max_charge_power_w(soc)
         best = int(np.argmin(limit))
         return float(soc[best]), float(limit[best])

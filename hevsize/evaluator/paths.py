@@ -142,8 +142,15 @@ class Powertrain:
 
     @cached_property
     def follow_operating_points(self) -> tuple[FloatArray, FloatArray]:
-        """Engine (speed, torque) of the load-follower points (`FOLLOW_POWER_LEVELS_FRAC`)."""
-        return self._efficient(FOLLOW_POWER_LEVELS_FRAC)
+        """Engine (speed, torque) of the load-follower points (`FOLLOW_POWER_LEVELS_FRAC`),
+        without the levels no running speed reaches under WOT (`efficient_points` falls
+        back to its first speed there: the top levels of an engine whose generator caps
+        its speed)."""
+        speed, torque = self._efficient(FOLLOW_POWER_LEVELS_FRAC)
+        if not speed.size:
+            return speed, torque
+        reached = torque <= self.engine.max_torque_n_m(speed) * (1 + 1e-12)
+        return speed[reached], torque[reached]
 
     def _efficient(self, levels: tuple[float, ...]) -> tuple[FloatArray, FloatArray]:
         if self.generator is None:

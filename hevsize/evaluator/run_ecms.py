@@ -11,7 +11,6 @@ from hevsize.components.battery import AH_TO_C
 from hevsize.evaluator.assemble import (
     chosen_cost_fields,
     chosen_points,
-    delta_charge_c,
     terminal_power_w,
     trace,
 )
@@ -229,10 +228,12 @@ def _charge_sustaining(
         # J1711's criterion on the actual trace (the search's own is on the reference SOC)
         converged=sustained,
         reference_charge_c=net_charge_c(sets, choices, window),
-        actual_charge_c=delta_charge_c(pt, tr),
+        actual_charge_c=float((limited[0] - limited[-1]) * pack.capacity_ah * AH_TO_C),
         window_guard=False,
     )
-    inside = tr.soc_frac.min() >= pack.soc_min_frac and tr.soc_frac.max() <= pack.soc_max_frac
+    # Judged on the trace within the limits, as the result will be (the raw one, with
+    # braking at the window's loosest charge limit, overshoots a top the pack holds).
+    inside = limited.min() >= pack.soc_min_frac and limited.max() <= pack.soc_max_frac
     if not inside and params.window_guard_gain_p > 0.0 and not np.any(window == 0):
         soc_target = pack.mid_window_soc_frac
         choices, timed = adaptive_ecms_loop(
@@ -252,12 +253,13 @@ def _charge_sustaining(
         points = chosen_cost_fields(sets, choices, n)
         power = terminal_power_w(pt, points, steps, start_energy_j)
         tr = trace(pt, power, steps, soc0)
+        limited = _limited_soc(pt, power, steps, soc0)
         fuel_j = float(np.sum(points["fuel_rate_g_per_s"] * steps.dt_s)) * 1e-3
         fuel_j *= pt.vehicle.fuel.lhv_j_per_kg
-        nec_j = delta_charge_c(pt, tr) * pack.nominal_voltage_v
+        charge_c = float((limited[0] - limited[-1]) * pack.capacity_ah * AH_TO_C)
         diagnostics.update(
-            converged=abs(nec_j) <= params.nec_tolerance_frac * fuel_j,
-            actual_charge_c=delta_charge_c(pt, tr),
+            converged=abs(charge_c) * pack.nominal_voltage_v <= params.nec_tolerance_frac * fuel_j,
+            actual_charge_c=charge_c,
         )
     return EcmsOutcome(
         chosen_points(sets, choices, n),
