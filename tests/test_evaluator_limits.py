@@ -86,7 +86,8 @@ def test_regeneration_limited_at_the_actual_soc() -> None:
 def test_regeneration_takes_what_the_pack_accepts_at_its_actual_soc(strategy: str) -> None:
     # Every regenerating step draws min(what the machines and the brake balance allow,
     # what the pack accepts at that step's actual SOC): its battery power is the larger
-    # (less negative) of the unconstrained braking point's and max_charge_power_w(SOC_k).
+    # (less negative) of the unconstrained braking point's and the limit at SOC_k
+    # (max_charge_power_in_window_w: the cells' limit, and not past the window's top).
     # Built at the reference SOC's limit and only cut where the actual one was tighter,
     # the 48 V hybrid's WLTC run left up to ~6 % of its braking energy to the friction
     # brakes on steps where the actual limit was looser (this test failed then).
@@ -99,7 +100,7 @@ def test_regeneration_takes_what_the_pack_accepts_at_its_actual_soc(strategy: st
     pt = Powertrain(veh)
     sub = cycle_steps(veh, load_cycle("wltc3b")).subset(rows, column=False)
     free = braking_block(pt, sub, -1e12, st["engine_on"][rows])["battery_power_w"]
-    limit = pack.max_charge_power_w(st["soc_frac"][rows])
+    limit = pack.max_charge_power_in_window_w(st["soc_frac"][rows], sub.dt_s)
     expected = np.maximum(free, limit)
     bound = free < limit  # the pack's limit binds on these steps
     assert bound.sum() > 50

@@ -202,6 +202,16 @@ def test_the_window_guard_judges_the_trace_within_the_limits() -> None:
     assert np.isfinite(result.fuel_soc_corrected_kg)
 
 
+@pytest.mark.parametrize(("arch", "soc0"), [("p2", 0.79), ("series", 0.795), ("mild48", 0.78)])
+def test_converged_is_the_nec_of_the_reported_points(arch: str, soc0: float) -> None:
+    # Started near the top of the window, the limit repair's discrete candidates charge
+    # less than the clipped trace the search aimed at: `converged` is judged on the
+    # repaired points (it had said True at NEC 41.6 % for the series car from 0.795).
+    result = evaluate(vehicle(arch), UDDS, initial_soc_frac=soc0)
+    assert result.diagnostics["converged"] == (abs(result.nec_frac) <= 0.01)
+    assert result.soc_in_window and abs(result.audit.relative_residual) <= 1e-9
+
+
 def test_the_top_of_the_soc_window_ends_charging() -> None:
     # A plug-in starting full (0.95) on HWFET: regeneration and engine charging stop at the
     # window's top, as a battery management does (the rules had charged it to 0.960).

@@ -211,8 +211,9 @@ class Gearbox:
         ``n_idle + 0.125 (s - n_idle)`` above second, ``s`` being the rated (maximum power)
         speed; "higher values may be used". `min_drive_speed_rad_per_s`, where given,
         replaces the last. A loaded engine that would turn slower lugs: such a gear is not
-        used. (The GTR rounds to 10 min^-1 and relaxes second gear on decelerations; neither
-        applies here: overrun has its own gear choice.)
+        used. (The transcription cited is of the 2014 text; later amendments refine the
+        second-gear value, which the running range already bounds here. Overrun braking has
+        its own gear choice.)
         """
         above_second = self.min_drive_speed_rad_per_s
         if above_second is None:

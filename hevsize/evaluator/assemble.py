@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 from hevsize.components.battery import AH_TO_C
 from hevsize.evaluator.audit import EnergyAudit, energy_audit
 from hevsize.evaluator.axes import COST_FIELDS
-from hevsize.evaluator.battery_path import BatteryTrace, battery_trace
+from hevsize.evaluator.battery_path import WINDOW_TOL_FRAC, BatteryTrace, battery_trace
 from hevsize.evaluator.candidates import CandidateSet
 from hevsize.evaluator.limits import Repair, Tracer, enforce_battery_limits
 from hevsize.evaluator.paths import Powertrain, Steps
@@ -236,7 +236,9 @@ def assemble(
     veh = pt.vehicle
     tracer = battery_tracer(pt, steps, soc0, start_energy_j, traced)
     points, passes = enforce_battery_limits(pt, steps, points, tracer, rescale)
-    diagnostics = {**(diagnostics or {}), "battery_limit_passes": passes}
+    # A strategy that brought its points within the limits itself reports its passes.
+    strategy_passes = int((diagnostics or {}).get("battery_limit_passes", 0))  # type: ignore[call-overload]
+    diagnostics = {**(diagnostics or {}), "battery_limit_passes": max(passes, strategy_passes)}
     _, tr = tracer(points)
     reasons = final_reasons(
         points["engine_on"],
@@ -313,7 +315,10 @@ def _result(
     in_window = (
         True
         if pack is None
-        else bool(soc.min() >= pack.soc_min_frac - 1e-9 and soc.max() <= pack.soc_max_frac + 1e-9)
+        else bool(
+            soc.min() >= pack.soc_min_frac - WINDOW_TOL_FRAC
+            and soc.max() <= pack.soc_max_frac + WINDOW_TOL_FRAC
+        )
     )
     return CycleResult(
         cycle_name=steps.cycle_name,

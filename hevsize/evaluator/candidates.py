@@ -85,7 +85,8 @@ class CandidateSet:
     fuel_power_w
         ``m_f LHV`` [W].
     battery
-        Chemical power, SOC-moving current and feasibility at the reference SOC.
+        Chemical power and SOC-moving current at the reference SOC; feasibility there too,
+        except for braking (at the SOC of the window's loosest charge limit, `make_set`).
     penalty_w
         `DEFICIT_PENALTY` x undelivered power + `INFEASIBLE_COST_W` where infeasible, or
         `DEFICIT_PENALTY` x (undelivered + excess battery power) + `BATTERY_EXCESS_COST_W`
@@ -210,7 +211,7 @@ def make_set(
     """Attach the cost ingredients to a group's candidates (`s` flat, `points` (k, C)).
 
     The battery's feasibility is judged at `soc_feasible` where given (braking: the SOC of
-    the loosest charge limit, see `traction_blocks`' caller), else at `soc_ref`."""
+    the loosest charge limit, see `candidate_sets`), else at `soc_ref`."""
     pack: BatteryPack | None = pt.vehicle.battery
     lhv = pt.vehicle.fuel.lhv_j_per_kg
     power = np.asarray(points["battery_power_w"])

@@ -125,7 +125,6 @@ def enforce_battery_limits(
         bad = ~tr.feasible
         if not np.any(bad):
             return points, changed_passes + int(regen_cut)
-        changed_passes += 1
         soc = tr.soc_frac[:-1]
         start_w = power - points["battery_power_w"]
         mode = points["mode"]
@@ -170,6 +169,7 @@ def enforce_battery_limits(
             new = repair.within_charge(charging, limit)
             points = _replace_rows(points, charging, new)
             changed = True
+        changed_passes += int(changed or regen_cut)
         if not changed:
             return points, changed_passes
     return points, changed_passes

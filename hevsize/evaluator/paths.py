@@ -152,12 +152,19 @@ class Powertrain:
         reached = torque <= self.engine.max_torque_n_m(speed) * (1 + 1e-12)
         return speed[reached], torque[reached]
 
+    @property
+    def series_cap_w(self) -> float:
+        """The smaller of the engine's and the generator's peak power [W] (0 without a
+        generator): the power the series points' levels are shares of."""
+        if self.generator is None:
+            return 0.0
+        return min(self.engine.max_power_w, self.generator[0].peak_power_w)
+
     def _efficient(self, levels: tuple[float, ...]) -> tuple[FloatArray, FloatArray]:
         if self.generator is None:
             return np.zeros(0), np.zeros(0)
         machine, ratio = self.generator
-        cap = min(self.engine.max_power_w, machine.peak_power_w)
-        return efficient_points(self.engine, machine, ratio, cap, levels)
+        return efficient_points(self.engine, machine, ratio, self.series_cap_w, levels)
 
     @cached_property
     def drive_speed_floor_rad_per_s(self) -> FloatArray:

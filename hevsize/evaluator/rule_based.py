@@ -80,11 +80,15 @@ class RuleBasedParams:
         whose engine also drives the wheels, and of a series hybrid charging at rest.
     series_charge_frac
         A series hybrid's charge latch: the load follower charges the battery by this
-        share of the smaller of the engine and generator peak powers [-].
+        share of the smaller of the engine and generator peak powers [-] (default 0.1:
+        twice the bias, so the latch recovers the window's lower thresholds within a few
+        minutes on a 1.5-4 kWh pack; not from a published calibration).
     series_follow_bias_frac
         A series hybrid's engine on without the latch: the load follower's battery power
         target runs from ``-bias`` (charging, SOC below every breakpoint of
-        ``rear_share_soc_offset_frac``) to ``+bias`` (above all), shares of that cap [-].
+        ``rear_share_soc_offset_frac``) to ``+bias`` (above all), shares of that cap [-]
+        (default 0.05: the follower's grid step, so the bias exceeds its rounding; not
+        from a published calibration).
     through_road_charge_share_frac
         P4 charging: the rear machine generates this share of the wheel force [-].
     rear_share_soc_offset_frac, rear_share_frac
@@ -227,12 +231,9 @@ def _charge_option(pt: Powertrain, s: Steps, params: RuleBasedParams) -> Operati
     its 23 steps of unmet demand series launches).
     """
     if pt.generator is not None and (pt.vehicle.rear_axle or pt.vehicle.front_axle):
-        share = 1.0 if pt.arch is Architecture.series and pt.vehicle.rear_axle is None else 0.0
-        series = series_block(pt, s, share, params.series_point).take(
+        series = series_block(pt, s, 0.0, params.series_point).take(
             np.zeros(s.force_n.shape[0], np.intp)
         )
-        if not pt.arch.engine_drives_wheels:
-            return series
         parallel = _engine_option(pt, s, 0.0, (params.engine_band_frac[1], 1.0))
         charges = (series["battery_power_w"] < 0.0) & meets_demand(series, s.speed_m_per_s[:, 0])
         return OperatingPoints(
@@ -262,16 +263,13 @@ def _options(pt: Powertrain, steps: Steps, params: RuleBasedParams) -> list[Oper
         assert ev is not None
         charge, parallel = ev, [ev] * len(params.rear_share_frac)
     elif pt.arch is Architecture.series:
-        cap_w = min(pt.engine.max_power_w, pt.generator[0].peak_power_w) if pt.generator else 0.0
+        cap_w = pt.series_cap_w
         charge = _series_follow_option(pt, s, -params.series_charge_frac * cap_w)
         # The rear-share levels, stepped in SOC, become the follower's bias: charging a
         # little below the breakpoints, discharging a little above (a SOC feedback).
         bias = params.series_follow_bias_frac * cap_w
         levels = np.linspace(-bias, bias, len(params.rear_share_frac))
         parallel = [_series_follow_option(pt, s, float(b)) for b in levels]
-    elif not pt.arch.engine_drives_wheels:
-        charge = _charge_option(pt, s, params)
-        parallel = [charge] * len(params.rear_share_frac)
     else:
         rear = (
             params.rear_share_frac if pt.vehicle.rear_axle else (0.0,) * len(params.rear_share_frac)
@@ -322,7 +320,11 @@ def run_rule_based(
         "options": [
             "off_or_ev",
             "charge",
-            *[f"parallel_rear_{r:g}" for r in params.rear_share_frac],
+            *(
+                [f"series_follow_{k}" for k in range(len(params.rear_share_frac))]
+                if pt.arch is Architecture.series
+                else [f"parallel_rear_{r:g}" for r in params.rear_share_frac]
+            ),
         ]
     }
     pack = pt.vehicle.battery

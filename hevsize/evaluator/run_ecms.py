@@ -9,10 +9,10 @@ from numpy.typing import NDArray
 
 from hevsize.components.battery import AH_TO_C
 from hevsize.evaluator.assemble import (
+    battery_tracer,
     chosen_cost_fields,
     chosen_points,
     terminal_power_w,
-    trace,
 )
 from hevsize.evaluator.battery_path import BatteryTrace, limited_powers
 from hevsize.evaluator.candidates import CandidateSet, candidate_sets
@@ -24,7 +24,7 @@ from hevsize.evaluator.ecms import (
     net_charge_c,
     solve_charge_sustaining,
 )
-from hevsize.evaluator.limits import Repair, candidate_rescale
+from hevsize.evaluator.limits import Repair, candidate_rescale, enforce_battery_limits
 from hevsize.evaluator.paths import FloatArray, Powertrain, Steps
 from hevsize.evaluator.points import OperatingPoints
 from hevsize.evaluator.reasons import ev_available
@@ -197,11 +197,22 @@ def _charge_sustaining(
     start_energy_j: float,
     diagnostics: dict[str, object],
 ) -> EcmsOutcome:
-    """Root search on ``s``, then up to `_CORRECTIONS` passes on the true SOC trace."""
+    """Root search on ``s``, then up to `_CORRECTIONS` passes on the true SOC trace.
+
+    A pass aims at the trace with every step's power clipped to its limits
+    (`_limited_soc`); one that meets the NEC band there is checked on the points the
+    result reports, within the limits by `limits.enforce_battery_limits` (whose discrete
+    candidates can charge less than the clip: near the top of the window, much less), and
+    corrected from that trace if it misses. Convergence, the window guard and the
+    returned points are those of the repaired points.
+    """
     pack = pt.vehicle.battery
     assert pack is not None
     n, target, iterations = steps.n_steps, 0.0, 0
+    start = int(np.argmax(window > 0))
+    q_c = pack.capacity_ah * AH_TO_C
     cache = ChoiceCache(sets, window, base, hold)
+    final: _Repaired | None = None
     for _ in range(_CORRECTIONS + 1):
         root = solve_charge_sustaining(
             sets, params, pack.nominal_voltage_v, base, window, target, cache
@@ -209,31 +220,29 @@ def _charge_sustaining(
         iterations += root.iterations
         choices, why = root.choices, root.held
         points = chosen_cost_fields(sets, choices, n)
-        power = terminal_power_w(pt, points, steps, start_energy_j)
-        tr = trace(pt, power, steps, soc0)
-        limited = _limited_soc(pt, power, steps, soc0)
-        start = int(np.argmax(window > 0))
-        actual = (limited[start] - limited[-1]) * pack.capacity_ah * AH_TO_C
-        fuel_j = (
-            float(np.sum(points["fuel_rate_g_per_s"] * steps.dt_s))
-            * 1e-3
-            * (pt.vehicle.fuel.lhv_j_per_kg)
-        )
-        sustained = abs(actual) * pack.nominal_voltage_v <= params.nec_tolerance_frac * fuel_j
+        limited = _limited_soc(pt, terminal_power_w(pt, points, steps, start_energy_j), steps, soc0)
+        actual = (limited[start] - limited[-1]) * q_c
+        sustained = _sustains(pt, params, actual, points["fuel_rate_g_per_s"], steps)
         if sustained:
-            break
+            final = _repaired(pt, steps, sets, choices, hold, soc0, start_energy_j)
+            actual = (final.soc[start] - final.soc[-1]) * q_c
+            sustained = _sustains(pt, params, actual, final.points["fuel_rate_g_per_s"], steps)
+            if sustained:
+                break
         target = net_charge_c(sets, choices, window) - actual
+    if final is None or final.choices is not choices:
+        final = _repaired(pt, steps, sets, choices, hold, soc0, start_energy_j)
     diagnostics.update(
         iterations=iterations,
-        # J1711's criterion on the actual trace (the search's own is on the reference SOC)
+        # J1711's criterion on the reported points (the search's own is on the reference
+        # SOC)
         converged=sustained,
         reference_charge_c=net_charge_c(sets, choices, window),
-        actual_charge_c=float((limited[0] - limited[-1]) * pack.capacity_ah * AH_TO_C),
+        actual_charge_c=float((final.soc[0] - final.soc[-1]) * q_c),
         window_guard=False,
+        battery_limit_passes=final.passes,
     )
-    # Judged on the trace within the limits, as the result will be (the raw one, with
-    # braking at the window's loosest charge limit, overshoots a top the pack holds).
-    inside = limited.min() >= pack.soc_min_frac and limited.max() <= pack.soc_max_frac
+    inside = final.soc.min() >= pack.soc_min_frac and final.soc.max() <= pack.soc_max_frac
     if not inside and params.window_guard_gain_p > 0.0 and not np.any(window == 0):
         soc_target = pack.mid_window_soc_frac
         choices, timed = adaptive_ecms_loop(
@@ -244,28 +253,70 @@ def _charge_sustaining(
             0.0,
             soc0,
             soc_target,
-            pack.capacity_ah * AH_TO_C,
+            q_c,
             hold,
         )
         why = timed if hold is not None else None
-        diagnostics["window_guard"] = True
         # The guard's adaptive law is not a root search: recheck the NEC it leaves.
-        points = chosen_cost_fields(sets, choices, n)
-        power = terminal_power_w(pt, points, steps, start_energy_j)
-        tr = trace(pt, power, steps, soc0)
-        limited = _limited_soc(pt, power, steps, soc0)
-        fuel_j = float(np.sum(points["fuel_rate_g_per_s"] * steps.dt_s)) * 1e-3
-        fuel_j *= pt.vehicle.fuel.lhv_j_per_kg
-        charge_c = float((limited[0] - limited[-1]) * pack.capacity_ah * AH_TO_C)
+        final = _repaired(pt, steps, sets, choices, hold, soc0, start_energy_j)
+        charge_c = float((final.soc[0] - final.soc[-1]) * q_c)
         diagnostics.update(
-            converged=abs(charge_c) * pack.nominal_voltage_v <= params.nec_tolerance_frac * fuel_j,
+            window_guard=True,
+            converged=_sustains(pt, params, charge_c, final.points["fuel_rate_g_per_s"], steps),
             actual_charge_c=charge_c,
+            battery_limit_passes=final.passes,
         )
     return EcmsOutcome(
-        chosen_points(sets, choices, n),
+        final.points,
         root.equivalence_factor,
         diagnostics,
         candidate_rescale(sets, choices, hold is not None),
-        (power, tr),
+        final.traced,
         held=why,
     )
+
+
+@dataclass(frozen=True)
+class _Repaired:
+    """ECMS choices as the result reports them: within the battery limits at the actual
+    SOC, with their trace."""
+
+    choices: list[IntArray]
+    points: OperatingPoints
+    passes: int
+    traced: tuple[np.ndarray, BatteryTrace]
+
+    @property
+    def soc(self) -> FloatArray:
+        return self.traced[1].soc_frac
+
+
+def _repaired(
+    pt: Powertrain,
+    steps: Steps,
+    sets: list[CandidateSet],
+    choices: list[IntArray],
+    hold: EngineHold | None,
+    soc0: float,
+    start_energy_j: float,
+) -> _Repaired:
+    """`choices` within the battery limits (`limits.enforce_battery_limits`, as
+    `assemble` applies them; run again there, it finds nothing left to repair)."""
+    tracer = battery_tracer(pt, steps, soc0, start_energy_j)
+    rescale = candidate_rescale(sets, choices, hold is not None)
+    points, passes = enforce_battery_limits(
+        pt, steps, chosen_points(sets, choices, steps.n_steps), tracer, rescale
+    )
+    return _Repaired(choices, points, passes, tracer(points))
+
+
+def _sustains(
+    pt: Powertrain, params: EcmsParams, charge_c: float, fuel_g_per_s: FloatArray, steps: Steps
+) -> bool:
+    """SAE J1711's criterion: |NEC| (net charge x nominal voltage) within
+    `EcmsParams.nec_tolerance_frac` of the fuel energy of the fuel rates per step."""
+    pack = pt.vehicle.battery
+    assert pack is not None
+    fuel_j = float(np.sum(fuel_g_per_s * steps.dt_s)) * 1e-3
+    fuel_j *= pt.vehicle.fuel.lhv_j_per_kg
+    return abs(charge_c) * pack.nominal_voltage_v <= params.nec_tolerance_frac * fuel_j
