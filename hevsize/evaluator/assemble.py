@@ -237,8 +237,9 @@ def assemble(
     tracer = battery_tracer(pt, steps, soc0, start_energy_j, traced)
     points, passes = enforce_battery_limits(pt, steps, points, tracer, rescale)
     # A strategy that brought its points within the limits itself reports its passes.
-    strategy_passes = int((diagnostics or {}).get("battery_limit_passes", 0))  # type: ignore[call-overload]
-    diagnostics = {**(diagnostics or {}), "battery_limit_passes": max(passes, strategy_passes)}
+    own = (diagnostics or {}).get("battery_limit_passes", 0)
+    passes = max(passes, own if isinstance(own, int) else 0)
+    diagnostics = {**(diagnostics or {}), "battery_limit_passes": passes}
     _, tr = tracer(points)
     reasons = final_reasons(
         points["engine_on"],

@@ -228,9 +228,9 @@ def limited_powers(
     """Terminal powers held within the pack's limits at their own actual SOC, and that SOC
     trace (``steps + 1`` values).
 
-    ``P'_k = clip(P_k, max_charge_power_in_window_w(SOC_k, dt_k), max_discharge_power_w(SOC_k))``
-    with
-    ``SOC`` from ``P'`` (`battery_trace`'s recurrence): a fixed point, solved by the same
+    ``P'_k = clip(P_k, max_charge_power_in_window_w(SOC_k, dt_k),
+    max_discharge_power_w(SOC_k))`` with ``SOC`` from ``P'`` (`battery_trace`'s
+    recurrence): a fixed point, solved by the same
     causal Picard sweeps with the clip inside each sweep; the explicit time loop if they
     do not settle within `_MAX_SWEEPS`. With `rows`, only those steps are clipped, and only
     on the charge side (braking steps: `hevsize.evaluator.limits`).
