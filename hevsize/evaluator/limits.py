@@ -28,6 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from hevsize.components.battery import BatteryPack
 from hevsize.evaluator.axes import BlockCandidates
 from hevsize.evaluator.battery_path import BatteryTrace, ReferenceBattery, limited_powers
 from hevsize.evaluator.braking import braking_block
@@ -131,9 +132,8 @@ def enforce_battery_limits(
         braking = np.flatnonzero(bad & (mode == Mode.braking))
         changed = False
         if braking.size:
-            limit = pack.max_charge_power_in_window_w(soc[braking], steps.dt_s[braking])
-            limit = limit - start_w[braking]
             s = steps.subset(braking, column=False)
+            limit = _charge_limit(pack, steps, soc, start_w, braking)
             new = braking_block(pt, s, limit, points["engine_on"][braking])
             points = _replace_rows(points, braking, new)
             changed = True
@@ -145,8 +145,7 @@ def enforce_battery_limits(
         charging = np.flatnonzero(bad & (power < 0.0) & moving | (at_rest & (rescale is not None)))
         resting = np.flatnonzero(at_rest) if rescale is None else np.zeros(0, np.intp)
         if resting.size:
-            limit = pack.max_charge_power_in_window_w(soc[resting], steps.dt_s[resting])
-            limit = limit - start_w[resting]
+            limit = _charge_limit(pack, steps, soc, start_w, resting)
             new = _fresh_standstill(pt, steps, resting).within_charge(resting, limit)
             points = _replace_rows(points, resting, new)
             changed = True
@@ -155,7 +154,7 @@ def enforce_battery_limits(
             # A strategy without candidates (rule-based): the least-deficit, least-fuel
             # candidate of the grid within the limit, else the least drawing one, scaled.
             rows = np.union1d(traction, charging)
-            lo = pack.max_charge_power_in_window_w(soc[rows], steps.dt_s[rows]) - start_w[rows]
+            lo = _charge_limit(pack, steps, soc, start_w, rows)
             hi = pack.max_discharge_power_w(soc[rows]) - start_w[rows]
             repair = _fresh_candidates(pt, steps, rows, lo, hi, points["engine_on"][rows])
         if repair is not None and traction.size:
@@ -164,8 +163,7 @@ def enforce_battery_limits(
             points = _replace_rows(points, traction, new)
             changed = True
         if repair is not None and charging.size:
-            limit = pack.max_charge_power_in_window_w(soc[charging], steps.dt_s[charging])
-            limit = limit - start_w[charging]
+            limit = _charge_limit(pack, steps, soc, start_w, charging)
             new = repair.within_charge(charging, limit)
             points = _replace_rows(points, charging, new)
             changed = True
@@ -173,6 +171,15 @@ def enforce_battery_limits(
         if not changed:
             return points, changed_passes
     return points, changed_passes
+
+
+def _charge_limit(
+    pack: BatteryPack, steps: Steps, soc: FloatArray, start_w: FloatArray, rows: IntArray
+) -> FloatArray:
+    """The charge limit of steps `rows` at their SOC (`max_charge_power_in_window_w`) less
+    their engine-start power: the bound a repaired point's own battery power must meet."""
+    limit = pack.max_charge_power_in_window_w(soc[rows], steps.dt_s[rows])
+    return np.asarray(limit - start_w[rows])
 
 
 def _braking_at_actual_limits(

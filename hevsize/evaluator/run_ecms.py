@@ -12,6 +12,7 @@ from hevsize.evaluator.assemble import (
     battery_tracer,
     chosen_cost_fields,
     chosen_points,
+    delta_charge_c,
     terminal_power_w,
 )
 from hevsize.evaluator.battery_path import BatteryTrace, limited_powers
@@ -238,7 +239,7 @@ def _charge_sustaining(
         # SOC)
         converged=sustained,
         reference_charge_c=net_charge_c(sets, choices, window),
-        actual_charge_c=float((final.soc[0] - final.soc[-1]) * q_c),
+        actual_charge_c=delta_charge_c(pt, final.traced[1]),
         window_guard=False,
         battery_limit_passes=final.passes,
     )
@@ -259,7 +260,7 @@ def _charge_sustaining(
         why = timed if hold is not None else None
         # The guard's adaptive law is not a root search: recheck the NEC it leaves.
         final = _repaired(pt, steps, sets, choices, hold, soc0, start_energy_j)
-        charge_c = float((final.soc[0] - final.soc[-1]) * q_c)
+        charge_c = delta_charge_c(pt, final.traced[1])
         diagnostics.update(
             window_guard=True,
             converged=_sustains(pt, params, charge_c, final.points["fuel_rate_g_per_s"], steps),
@@ -270,7 +271,7 @@ def _charge_sustaining(
         final.points,
         root.equivalence_factor,
         diagnostics,
-        candidate_rescale(sets, choices, hold is not None),
+        final.rescale,
         final.traced,
         held=why,
     )
@@ -285,6 +286,7 @@ class _Repaired:
     points: OperatingPoints
     passes: int
     traced: tuple[np.ndarray, BatteryTrace]
+    rescale: Repair
 
     @property
     def soc(self) -> FloatArray:
@@ -307,7 +309,7 @@ def _repaired(
     points, passes = enforce_battery_limits(
         pt, steps, chosen_points(sets, choices, steps.n_steps), tracer, rescale
     )
-    return _Repaired(choices, points, passes, tracer(points))
+    return _Repaired(choices, points, passes, tracer(points), rescale)
 
 
 def _sustains(
