@@ -162,7 +162,10 @@ def test_negative_times_are_rejected() -> None:
 @pytest.mark.parametrize(
     "params",
     [
-        EcmsParams(min_engine_on_s=5.0, min_engine_off_s=3.0, equivalence_factor=2.5),
+        # s = 2.8 keeps every run off the bottom of the SOC window, where the engine
+        # starts when the pack cannot carry the step, whatever the hold (at 2.5 the P2's
+        # SOC reaches it: `test_the_engine_starts_at_the_bottom_of_the_window`).
+        EcmsParams(min_engine_on_s=5.0, min_engine_off_s=3.0, equivalence_factor=2.8),
         EcmsParams(min_engine_on_s=5.0, min_engine_off_s=3.0, adaptive_gain_p=5.0),
     ],
     ids=["fixed_s", "adaptive"],

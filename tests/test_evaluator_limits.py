@@ -20,6 +20,7 @@ from hevsize.evaluator.paths import Powertrain, cycle_steps, eaxle_point
 
 ROOT = Path(__file__).resolve().parents[1]
 SUV = ROOT / "requirements_specs" / "vehicle_p2_p4_hybrid_suv.yaml"
+UDDS = load_cycle("udds")
 
 
 def _ramp_300(tmp_path: Path) -> Cycle:
@@ -161,3 +162,78 @@ def test_no_regeneration_that_draws_power(arch: str) -> None:
             continue
         idle = eaxle_point(axle, np.zeros(int(on.sum())), v[on] / r, r).electrical_power_w
         assert np.all(st[f"{side}_machine_electrical_power_w"][on] <= idle)
+
+
+def test_the_bottom_of_the_soc_window_limits_discharge_by_hand() -> None:
+    # `max_discharge_power_in_window_w`: from SOC 0.3001 over 1 s, the draw that ends at
+    # the window's bottom (0.30), tighter than the cells' limit; 0 at the bottom; the
+    # cells' own limit mid-window.
+    pack = vehicle("p2").battery
+    assert pack is not None and pack.soc_min_frac == 0.3
+    soc, dt = 0.3001, 1.0
+    limit = float(pack.max_discharge_power_in_window_w(soc, dt))
+    current, ok = pack.current_a(limit, soc)
+    assert bool(ok)
+    assert float(pack.soc_step(soc, current, dt)) == pytest.approx(0.3, abs=1e-12)
+    assert 0.0 < limit < float(pack.max_discharge_power_w(soc))
+    assert float(pack.max_discharge_power_in_window_w(0.3, dt)) == 0.0
+    assert float(pack.max_discharge_power_in_window_w(0.2, dt)) == 0.0
+    mid = float(pack.max_discharge_power_in_window_w(0.55, dt))
+    assert mid == float(pack.max_discharge_power_w(0.55))
+
+
+def test_a_bev_past_its_range_stops_at_the_bottom_of_the_window() -> None:
+    # The test BEV (window 0.10-0.95) from SOC 0.525 over 16 UDDS: the pack empties in
+    # the 14th. Before, it drove all 192 km and ended at SOC -0.004. Now the demand is met
+    # up to the step where the SOC reaches the bottom and unmet after it but for what
+    # regeneration returns; at rest the accessories are shed, and the energy audit closes.
+    veh = vehicle("bev")
+    pack = veh.battery
+    assert pack is not None
+    one = evaluate(veh, UDDS)
+    result = evaluate(veh, UDDS.repeat(16))
+    st = result.steps
+    soc, dt = np.asarray(st["soc_frac"]), np.asarray(st["dt_s"])
+    empty = int(np.argmax(soc <= pack.soc_min_frac + 1e-6))
+    deficit = np.asarray(st["deficit_power_w"]) > 1.0
+    # (The step that reaches the bottom is itself cut.)
+    assert empty > 0 and not np.any(deficit[: empty - 1]) and deficit[empty:].sum() > 1000
+    # Hand estimate of where it empties: the chemical energy between the start (the
+    # window's middle, 0.525) and 0.10 (capacity x integral of Voc) over the first UDDS's
+    # chemical energy per metre. The ohmic loss grows as the SOC falls (R rises), so 3 %
+    # of tolerance.
+    assert soc[0] == pytest.approx(0.525)
+    window_j = float(pack.cell.ocv_integral_v(0.525) - pack.cell.ocv_integral_v(0.1))
+    window_j *= pack.n_cells * pack.cell.capacity_ah * 3600.0
+    per_m = one.audit.battery_chemical_j / one.distance_m
+    driven = float(np.sum((np.asarray(st["speed_m_per_s"]) * dt)[:empty]))
+    assert driven == pytest.approx(window_j / per_m, rel=0.03)
+    assert result.unmet.accessory_energy_j > 0.0
+    assert abs(result.audit.relative_residual) <= 1e-9
+    # What is left below the bottom: light braking on a machine whose no-load loss exceeds
+    # its regeneration (it draws while braking), 1e-4 of SOC here (docs/evaluator.md).
+    assert result.soc_min_frac >= pack.soc_min_frac - 2e-4
+    with pytest.raises(UnmetDemandError):
+        evaluate(veh, UDDS.repeat(16), on_unmet="error")
+
+
+def test_a_hybrid_at_the_bottom_of_the_window_starts_its_engine() -> None:
+    # At a fixed s = 2.0 ECMS runs the P2 + P4 hybrid electrically until the pack is at
+    # the window's bottom (0.30). Before, it then kept drawing (SOC 0.290 at the end of
+    # the run's low point) with no fuel; now the least-fuel candidate within the limit
+    # carries those steps: no unmet demand, no step over a limit, labelled `demand`.
+    from hevsize.evaluator import EcmsParams
+    from hevsize.evaluator.points import EngineOnReason
+
+    veh = vehicle("p2_p4")
+    pack = veh.battery
+    assert pack is not None
+    result = evaluate(veh, UDDS, strategy=EcmsParams(equivalence_factor=2.0))
+    assert result.soc_min_frac >= pack.soc_min_frac - 1e-9 and result.soc_in_window
+    assert result.unmet.n_steps == 0 and result.battery_limit_steps == 0
+    assert result.fuel_mass_kg > 0.0 and abs(result.audit.relative_residual) <= 1e-9
+    st = result.steps
+    soc = np.asarray(st["soc_frac"])
+    bottom = np.asarray(st["engine_on"]) & (soc <= pack.soc_min_frac + 1e-3)
+    assert bottom.sum() >= 5
+    assert np.all(np.asarray(st["engine_on_reason"])[bottom] == EngineOnReason.demand)

@@ -312,9 +312,35 @@ class BatteryPack:
         """
         voc = self.voc_v(soc_frac)
         r = self.resistance_ohm(soc_frac, False)
+        current = self._max_discharge_current_a(voc, r)
+        return np.asarray(voc * current - r * current**2, dtype=float)
+
+    def _max_discharge_current_a(self, voc_v: FloatArray, r_ohm: FloatArray) -> FloatArray:
+        """``I* = min(I_max, (Voc − V_min)/R, Voc/(2R))``, at least 0 [A]."""
         i_max = self.cell.max_discharge_current_a * self.n_parallel
         v_min = self.cell.min_voltage_v * self.n_series
-        current = np.maximum(np.minimum(np.minimum(i_max, (voc - v_min) / r), voc / (2 * r)), 0)
+        return np.asarray(
+            np.maximum(
+                np.minimum(np.minimum(i_max, (voc_v - v_min) / r_ohm), voc_v / (2 * r_ohm)), 0
+            )
+        )
+
+    def max_discharge_power_in_window_w(self, soc_frac: ArrayLike, dt_s: ArrayLike) -> FloatArray:
+        """`max_discharge_power_w`, and no more than brings the SOC down to ``soc_min_frac``
+        over a step of ``dt_s`` [W, >= 0]: the battery management ends discharge at the
+        bottom of the usable window (0 at or below it). The mirror of
+        `max_charge_power_in_window_w`.
+
+        The window current ``I_w = (SOC - soc_min) Q / dt`` (`soc_step` solved for
+        ``SOC' = soc_min``; no coulombic loss on discharge), ``I = min(I*, I_w)`` and the
+        terminal power ``Voc I - R_dis I²``, which rises with ``I`` up to ``I*``.
+        """
+        soc = np.asarray(soc_frac, dtype=float)
+        voc = self.voc_v(soc)
+        r = self.resistance_ohm(soc, False)
+        room = np.maximum(soc - self.soc_min_frac, 0.0)
+        window = room * AH_TO_C * self.capacity_ah / np.asarray(dt_s, dtype=float)
+        current = np.minimum(self._max_discharge_current_a(voc, r), window)
         return np.asarray(voc * current - r * current**2, dtype=float)
 
     def max_charge_power_w(self, soc_frac: ArrayLike) -> FloatArray:

@@ -166,16 +166,19 @@ def soc_corrected_fuel_kg(
     return fuel_kg + fuel_per_charge_j_per_c * charge_drawn_c / lhv_j_per_kg
 
 
-def _unmet(steps: Steps, deficit_w: np.ndarray) -> UnmetDemand:
+def _unmet(steps: Steps, deficit_w: np.ndarray, aux_shed_w: np.ndarray) -> UnmetDemand:
     over = deficit_w > DEFICIT_THRESHOLD_W
+    accessories_j = float(np.sum(aux_shed_w * steps.dt_s))
     if not np.any(over):
-        return UnmetDemand(float(np.sum(deficit_w * steps.dt_s)), 0.0, float("nan"), 0)
+        energy_j = float(np.sum(deficit_w * steps.dt_s))
+        return UnmetDemand(energy_j, 0.0, float("nan"), 0, accessories_j)
     worst = int(np.argmax(deficit_w))
     return UnmetDemand(
         float(np.sum(deficit_w * steps.dt_s)),
         float(deficit_w[worst]),
         float(steps.time_s[worst]),
         int(np.sum(over)),
+        accessories_j,
     )
 
 
@@ -235,7 +238,11 @@ def assemble(
     minimum on/off-times held the engine on (`held`)."""
     veh = pt.vehicle
     tracer = battery_tracer(pt, steps, soc0, start_energy_j, traced)
+    chosen_on = points["engine_on"]
     points, passes = enforce_battery_limits(pt, steps, points, tracer, rescale)
+    if ev_available is not None:
+        # Where the limits started the engine, no engine-off point could serve the step.
+        ev_available = ev_available & ~(points["engine_on"] & ~chosen_on)
     # A strategy that brought its points within the limits itself reports its passes.
     own = (diagnostics or {}).get("battery_limit_passes", 0)
     passes = max(passes, own if isinstance(own, int) else 0)
@@ -254,13 +261,22 @@ def assemble(
     n_starts = int(np.sum(engine_start_steps(pt, arrays["engine_on"])))
     eta = veh.battery.cell.coulombic_efficiency_frac if veh.battery is not None else 1.0
     audit = energy_audit(arrays, veh.fuel.lhv_j_per_kg, n_starts * start_energy_j, eta)
-    unmet = _unmet(steps, arrays["deficit_power_w"])
+    # Every block gives the accessories their full demand: less is what the limits shed.
+    shed_w = veh.aux.electrical_power_w - arrays["aux_electrical_w"]
+    unmet = _unmet(steps, arrays["deficit_power_w"], shed_w)
     if on_unmet == "error" and unmet.n_steps:
         raise UnmetDemandError(
             f"cycle {steps.cycle_name}: vehicle {veh.name} cannot deliver the demanded wheel "
             f"power: worst deficit {unmet.max_power_w / 1e3:.3g} kW at t = "
             f"{unmet.time_of_max_s:g} s, {unmet.n_steps} steps, "
             f"{unmet.energy_j / 1e3:.4g} kJ in total"
+        )
+    if on_unmet == "error" and unmet.accessory_energy_j > 0.0:
+        first = float(steps.time_s[int(np.argmax(shed_w > 0.0))])
+        raise UnmetDemandError(
+            f"cycle {steps.cycle_name}: vehicle {veh.name}'s battery reached the bottom of "
+            f"its SOC window and could not carry the electrical accessories from t = "
+            f"{first:g} s ({unmet.accessory_energy_j / 1e3:.4g} kJ not served)"
         )
     return _result(
         pt,

@@ -13,6 +13,7 @@ Two uses, one model (`hevsize.components.battery.BatteryPack`, Johnson 2002, eq.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,8 @@ from hevsize.evaluator.recurrence import soc_recurrence
 
 #: Picard sweeps of the SOC fixed point before falling back to the explicit time loop.
 _MAX_SWEEPS = 40
-#: SOC a charging step may end above the top of the window (rounding) [-].
+#: SOC a charging step may end above the top of the window, or a discharging step below
+#: its bottom (rounding) [-].
 WINDOW_TOL_FRAC = 1e-9
 
 
@@ -210,9 +212,10 @@ def battery_trace(
     voc, resistance = pack.voc_v(start), pack.resistance_ohm(start, charging)
     current, real = _current(power_w, voc, resistance)
     feasible = real & pack._within_limits(current, voc, resistance)
-    # The battery management ends charging at the top of the window (to a 1e-9 SOC
-    # rounding margin, as `CycleResult.soc_in_window`).
+    # The battery management ends charging at the top of the window and discharge at its
+    # bottom (to a 1e-9 SOC rounding margin, as `CycleResult.soc_in_window`).
     feasible &= (current >= 0.0) | (soc[1:] <= pack.soc_max_frac + WINDOW_TOL_FRAC)
+    feasible &= (current <= 0.0) | (soc[1:] >= pack.soc_min_frac - WINDOW_TOL_FRAC)
     return BatteryTrace(
         soc, current, voc, voc - current * resistance, resistance, power_w, feasible
     )
@@ -224,44 +227,80 @@ def limited_powers(
     dt_s: FloatArray,
     soc0: float,
     rows: NDArray[np.intp] | None = None,
+    *,
+    side: str = "charge",
+    floor_w: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Terminal powers held within the pack's limits at their own actual SOC, and that SOC
     trace (``steps + 1`` values).
 
     ``P'_k = clip(P_k, max_charge_power_in_window_w(SOC_k, dt_k),
-    max_discharge_power_w(SOC_k))`` with ``SOC`` from ``P'`` (`battery_trace`'s
-    recurrence): a fixed point, solved by the same
-    causal Picard sweeps with the clip inside each sweep; the explicit time loop if they
-    do not settle within `_MAX_SWEEPS`. With `rows`, only those steps are clipped, and only
-    on the charge side (braking steps: `hevsize.evaluator.limits`).
+    max_discharge_power_in_window_w(SOC_k, dt_k))`` with ``SOC`` from ``P'``
+    (`battery_trace`'s recurrence): a fixed point, solved by the same causal Picard sweeps
+    with the clip inside each sweep; the explicit time loop if they do not settle within
+    `_MAX_SWEEPS`. With `rows`, only those steps are clipped, and only on one `side`:
+    ``"charge"`` (braking steps, `hevsize.evaluator.limits`) or ``"discharge"`` (traction
+    steps), the latter no lower than `floor_w` per row where given (the power a step draws
+    at zero wheel force: its accessories, which the cut cannot shed).
     """
+    if side not in ("charge", "discharge"):
+        raise ValueError(f"side must be 'charge' or 'discharge', got {side!r}")
 
-    def clip(power: FloatArray, soc: FloatArray) -> FloatArray:
+    selected = np.zeros(power_w.size, dtype=bool)
+    floor = np.full(power_w.size, -np.inf)
+    if rows is not None:
+        selected[rows] = True
+        if floor_w is not None:
+            floor[rows] = floor_w
+
+    def clip(power: FloatArray, soc: FloatArray, at: slice | None = None) -> FloatArray:
+        """`power` clipped at `soc` (the steps `at`, default all)."""
+        dt = dt_s if at is None else dt_s[at]
         if rows is None:
-            lo = pack.max_charge_power_in_window_w(soc, dt_s)
-            return np.clip(power, lo, pack.max_discharge_power_w(soc))
+            lo = pack.max_charge_power_in_window_w(soc, dt)
+            return np.clip(power, lo, pack.max_discharge_power_in_window_w(soc, dt))
+        pick = rows if at is None else np.flatnonzero(selected[at])
         out = power.copy()
-        lo = pack.max_charge_power_in_window_w(soc[rows], dt_s[rows])
-        out[rows] = np.maximum(power[rows], lo)
+        if not pick.size:
+            return out
+        if side == "charge":
+            lo = pack.max_charge_power_in_window_w(soc[pick], dt[pick])
+            out[pick] = np.maximum(power[pick], lo)
+            return out
+        hi = pack.max_discharge_power_in_window_w(soc[pick], dt[pick])
+        out[pick] = np.minimum(
+            power[pick], np.maximum(hi, (floor if at is None else floor[at])[pick])
+        )
         return out
 
     soc = np.full(power_w.size + 1, soc0)
     for _ in range(_MAX_SWEEPS):
         clipped = clip(power_w, soc[:-1])
         new = _sweep(pack, clipped, dt_s, soc0, soc[:-1], clipped < 0.0)
-        done = np.max(np.abs(new - soc)) <= 1e-15
+        moved = np.abs(new - soc) > 1e-15
         soc = new
-        if done:
+        if not np.any(moved):
             return clip(power_w, soc[:-1]), soc
-    clipped = np.array(power_w, dtype=float)
-    selected = np.zeros(power_w.size, bool)
-    selected[np.arange(power_w.size) if rows is None else rows] = True
-    for k in range(power_w.size):
-        if selected[k]:
-            lo = float(pack.max_charge_power_in_window_w(soc[k], dt_s[k]))
-            clipped[k] = max(clipped[k], lo)
-            if rows is None:
-                clipped[k] = min(clipped[k], float(pack.max_discharge_power_w(soc[k])))
-        current, _ = pack.current_a(clipped[k], soc[k])
-        soc[k + 1] = pack.soc_step(soc[k], current, dt_s[k])
+    # The sweeps are causal: the SOC up to the first step still moving is final.
+    return _limited_loop(pack, power_w, dt_s, soc, int(np.argmax(moved)), clip)
+
+
+def _limited_loop(
+    pack: BatteryPack,
+    power_w: FloatArray,
+    dt_s: FloatArray,
+    soc: FloatArray,
+    first: int,
+    clip: Callable[[FloatArray, FloatArray, slice], FloatArray],
+) -> tuple[FloatArray, FloatArray]:
+    """`limited_powers` by the explicit time loop from step `first` (`soc` final up to
+    it): step ``k`` clipped at its own SOC, one step at a time (a long run at the window's
+    bottom couples every step to the one before, and the sweeps settle one step per sweep)."""
+    soc = soc.copy()
+    clipped = clip(power_w, soc[:-1], slice(None))
+    for k in range(max(first - 1, 0), power_w.size):
+        one = clip(power_w[k : k + 1], soc[k : k + 1], slice(k, k + 1))
+        clipped[k] = one[0]
+        current, _ = pack.current_a(one, soc[k : k + 1])
+        soc[k + 1] = pack.soc_step(soc[k], current, dt_s[k])[0]
     return clipped, soc

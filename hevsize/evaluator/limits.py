@@ -1,8 +1,9 @@
 """The battery power limits at the actual SOC, enforced on the chosen points.
 
 A strategy chooses with the battery at a reference SOC; the SOC trace then gives the real
-limits ``max_charge_power_in_window_w(SOC_k, dt_k) <= P_k <= max_discharge_power_w(SOC_k)``
-(the cells' current and voltage limits, and no charging past the top of the SOC window).
+limits ``max_charge_power_in_window_w(SOC_k, dt_k) <= P_k <=
+max_discharge_power_in_window_w(SOC_k, dt_k)`` (the cells' current and voltage limits, no
+charging past the top of the SOC window and no discharge past its bottom).
 Steps beyond them are re-evaluated and the trace is redone (a few fixed-point passes; the
 recurrence is causal, so each pass only makes later steps more feasible):
 
@@ -30,7 +31,12 @@ from numpy.typing import NDArray
 
 from hevsize.components.battery import BatteryPack
 from hevsize.evaluator.axes import BlockCandidates
-from hevsize.evaluator.battery_path import BatteryTrace, ReferenceBattery, limited_powers
+from hevsize.evaluator.battery_path import (
+    WINDOW_TOL_FRAC,
+    BatteryTrace,
+    ReferenceBattery,
+    limited_powers,
+)
 from hevsize.evaluator.braking import braking_block
 from hevsize.evaluator.candidates import (
     DEFICIT_PENALTY,
@@ -40,7 +46,7 @@ from hevsize.evaluator.candidates import (
     standstill_blocks,
     traction_blocks,
 )
-from hevsize.evaluator.paths import FloatArray, Powertrain, Steps
+from hevsize.evaluator.paths import BoolArray, FloatArray, Powertrain, Steps
 from hevsize.evaluator.points import Mode, OperatingPoints, meets_demand, scatter_points
 
 IntArray = NDArray[np.intp]
@@ -54,10 +60,14 @@ class Repair:
     by ``scale`` (the result's deficit includes the force taken away).
     ``within_charge(rows, limit_w)``: per step the candidate with terminal power at or
     above ``limit_w`` (< 0) closest to it (deficit penalty added).
+    ``within_discharge(rows, limit_w)``: per step the candidate of least fuel power with
+    terminal power at or below ``limit_w`` (deficit penalty added), and whether there is
+    one.
     """
 
     rescale: Callable[[IntArray, FloatArray], OperatingPoints]
     within_charge: Callable[[IntArray, FloatArray], OperatingPoints]
+    within_discharge: Callable[[IntArray, FloatArray], tuple[OperatingPoints, BoolArray]]
 
 
 #: Trace, given the chosen points (terminal power with the engine starts included).
@@ -111,13 +121,81 @@ def enforce_battery_limits(
     rescale: Repair | None,
 ) -> tuple[OperatingPoints, int]:
     """Chosen `points` within the battery limits at the actual SOC, and the number of
-    passes that changed anything (0: the points were already within them)."""
-    pack = pt.vehicle.battery
-    if pack is None:
+    passes that changed anything (0: the points were already within them); then, where
+    nothing can keep the pack from drawing past the bottom of its window, the electrical
+    accessories shed (`_shed_accessories`)."""
+    if pt.vehicle.battery is None:
         return points, 0
+    points, passes = _repair_passes(pt, steps, points, tracer, rescale)
+    points, shed = _shed_accessories(pt, steps, points, tracer)
+    return points, passes + int(shed)
+
+
+#: The machines whose electrical power is in the terminal power (`blocks._battery_power`).
+_MACHINES = ("p2", "front_machine", "rear_machine", "generator")
+
+
+def _shed_accessories(
+    pt: Powertrain, steps: Steps, points: OperatingPoints, tracer: Tracer
+) -> tuple[OperatingPoints, bool]:
+    """`points` with the electrical loads the pack cannot carry at the bottom of its
+    window shed (a BEV past its range, at rest or with its traction cut to zero), and
+    whether any were.
+
+    From the first step that would end below ``soc_min_frac``, every drawing step's power
+    is held to ``max_discharge_power_in_window_w(SOC_k, dt_k)`` at the SOC the cuts leave
+    it (one fixed point, `battery_path.limited_powers`), no lower than its power without
+    the loads it can shed: first a machine at zero torque (its inverter switched off: a
+    loss map's no-load draw, which then comes, as drag, from the wheels the backward model
+    moves along the trace regardless), then the electrical accessories
+    (``aux_electrical_w``). The energy audit closes on the loads served, and
+    `hevsize.evaluator.assemble` reports the accessories shed as unmet accessory energy.
+    """
+    pack = pt.vehicle.battery
+    assert pack is not None
+    power, tr = tracer(points)
+    low = (tr.current_a > 0.0) & (tr.soc_frac[1:] < pack.soc_min_frac - WINDOW_TOL_FRAC)
+    if not np.any(low):
+        return points, False
+    shape = power.shape
+    idle = {
+        m: np.asarray(points[f"{m}_electrical_power_w"] * (points[f"{m}_torque_n_m"] == 0.0))
+        for m in _MACHINES
+    }
+    idle_w = np.maximum(sum(np.broadcast_to(v, shape) for v in idle.values()), 0.0)
+    aux = np.array(np.broadcast_to(points["aux_electrical_w"], shape), dtype=float)
+    first = int(np.argmax(low))
+    rows = first + np.flatnonzero(power[first:] > 0.0)
+    floor = power[rows] - aux[rows] - idle_w[rows]
+    clipped, _ = limited_powers(
+        pack, power, steps.dt_s, float(tr.soc_frac[0]), rows, side="discharge", floor_w=floor
+    )
+    cut = power > clipped
+    arrays = dict(points.arrays)
+    for m, draw in idle.items():
+        arrays[f"{m}_electrical_power_w"] = np.where(
+            cut, points[f"{m}_electrical_power_w"] - draw, points[f"{m}_electrical_power_w"]
+        )
+    aux_shed = np.where(cut, np.maximum(power - clipped - idle_w, 0.0), 0.0)
+    arrays["aux_electrical_w"] = aux - aux_shed
+    arrays["battery_power_w"] = points["battery_power_w"] - np.where(cut, idle_w, 0.0) - aux_shed
+    return OperatingPoints(arrays), True
+
+
+def _repair_passes(
+    pt: Powertrain,
+    steps: Steps,
+    points: OperatingPoints,
+    tracer: Tracer,
+    rescale: Repair | None,
+) -> tuple[OperatingPoints, int]:
+    """The fixed-point passes of `enforce_battery_limits` (module docstring)."""
+    pack = pt.vehicle.battery
+    assert pack is not None
     original = points
     regen = np.flatnonzero((points["mode"] == Mode.braking) & (points["battery_power_w"] < 0.0))
     changed_passes = 0
+    stuck = np.zeros(0, np.intp)
     for _ in range(_PASSES):
         # The braking steps from their own points, held to the limits of the SOC that the
         # other steps (as repaired so far) leave them.
@@ -129,7 +207,9 @@ def enforce_battery_limits(
         soc = tr.soc_frac[:-1]
         start_w = power - points["battery_power_w"]
         mode = points["mode"]
-        braking = np.flatnonzero(bad & (mode == Mode.braking))
+        # (A braking step that draws, its accessories over regeneration, is over only at
+        # the bottom of the window, which no cut of its regeneration mends.)
+        braking = np.flatnonzero(bad & (mode == Mode.braking) & (power < 0.0))
         changed = False
         if braking.size:
             s = steps.subset(braking, column=False)
@@ -138,7 +218,7 @@ def enforce_battery_limits(
             points = _replace_rows(points, braking, new)
             changed = True
         moving = (steps.force_n > 0.0) & (steps.speed_m_per_s > 0.0)
-        traction = np.flatnonzero(bad & (power > 0.0) & moving)
+        traction = np.setdiff1d(np.flatnonzero(bad & (power > 0.0) & moving), stuck)
         # Charging at rest (series charging) too: among the strategy's own candidates, or
         # (rule-based) the standstill candidates.
         at_rest = bad & (power < 0.0) & (steps.speed_m_per_s <= 0.0)
@@ -155,12 +235,17 @@ def enforce_battery_limits(
             # candidate of the grid within the limit, else the least drawing one, scaled.
             rows = np.union1d(traction, charging)
             lo = _charge_limit(pack, steps, soc, start_w, rows)
-            hi = pack.max_discharge_power_w(soc[rows]) - start_w[rows]
+            hi = pack.max_discharge_power_in_window_w(soc[rows], steps.dt_s[rows])
+            hi = hi - start_w[rows]
             repair = _fresh_candidates(pt, steps, rows, lo, hi, points["engine_on"][rows])
         if repair is not None and traction.size:
-            limit = pack.max_discharge_power_w(soc[traction])
-            new = _bisect_traction(repair.rescale, traction, limit, start_w[traction])
+            limit, floor = _traction_limits(pack, steps, power, tr, traction, repair, start_w)
+            new = _within_discharge(repair, points, traction, limit, start_w[traction])
             points = _replace_rows(points, traction, new)
+            # A step no candidate brings within its limit (its accessories alone exceed
+            # it) stays over: not again.
+            over = new["battery_power_w"] + start_w[traction] > limit
+            stuck = np.union1d(stuck, traction[over & (limit < floor)])
             changed = True
         if repair is not None and charging.size:
             limit = _charge_limit(pack, steps, soc, start_w, charging)
@@ -171,6 +256,61 @@ def enforce_battery_limits(
         if not changed:
             return points, changed_passes
     return points, changed_passes
+
+
+def _within_discharge(
+    repair: Repair,
+    points: OperatingPoints,
+    rows: IntArray,
+    limit_w: FloatArray,
+    start_w: FloatArray,
+) -> OperatingPoints:
+    """The traction steps `rows` within their discharge limits `limit_w` (terminal power,
+    engine starts included in `start_w`): another of the strategy's candidates that meets
+    the limit with no more deficit than the chosen point (a hybrid's engine takes over at
+    the bottom of the window), else the chosen point at a wheel force scaled down
+    (`_bisect_traction`)."""
+    scaled = _bisect_traction(repair.rescale, rows, limit_w, start_w)
+    over = np.flatnonzero(points["battery_power_w"][rows] + start_w > limit_w)
+    if not over.size:
+        return scaled
+    other, found = repair.within_discharge(rows[over], limit_w[over] - start_w[over])
+    # Only where that candidate delivers at least what the scaled point does.
+    take = found & (other["deficit_force_n"] <= scaled["deficit_force_n"][over] + 1e-9)
+    if not np.any(take):
+        return scaled
+    picked = OperatingPoints(
+        {n: np.broadcast_to(v, other.shape)[take] for n, v in other.arrays.items()}
+    )
+    return _replace_rows(scaled, over[take], picked)
+
+
+def _traction_limits(
+    pack: BatteryPack,
+    steps: Steps,
+    power: FloatArray,
+    tr: BatteryTrace,
+    rows: IntArray,
+    repair: Repair,
+    start_w: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """The discharge limits of the traction steps `rows` at the SOC their cuts leave them
+    [W, terminal], and the least each can draw with its chosen candidate (at zero wheel
+    force) [W].
+
+    As on braking (`_braking_at_actual_limits`), a cut raises the SOC of the steps after
+    it, so ``P_k = min(P_k, max(max_discharge_power_in_window_w(SOC_k, dt_k), P0_k))``
+    is solved with the SOC as one fixed point (`battery_path.limited_powers`); ``P0_k``
+    is the chosen candidate at zero wheel force (its accessories, which a cut cannot
+    shed). (At the bottom of the window each step may draw only what the one before left,
+    so limits read off one trace would leave most of a long depleted run over them.)
+    """
+    floor = repair.rescale(rows, np.zeros(rows.size))["battery_power_w"] + start_w[rows]
+    _, soc = limited_powers(
+        pack, power, steps.dt_s, float(tr.soc_frac[0]), rows, side="discharge", floor_w=floor
+    )
+    limit = pack.max_discharge_power_in_window_w(soc[rows], steps.dt_s[rows])
+    return np.asarray(limit), np.asarray(floor)
 
 
 def _charge_limit(
@@ -211,7 +351,7 @@ def _braking_at_actual_limits(
     points = _replace_rows(points, rows, own_points)
     power, tr = tracer(points)
     own = power[rows]
-    clipped, _ = limited_powers(pack, power, steps.dt_s, float(tr.soc_frac[0]), rows)
+    clipped, _ = limited_powers(pack, power, steps.dt_s, float(tr.soc_frac[0]), rows, side="charge")
     bound = np.flatnonzero(clipped[rows] > own)
     if not bound.size:
         return points, False
@@ -253,8 +393,10 @@ def candidate_rescale(
                 offset += block.n_candidates
         return scatter_points((rows.size,), parts)
 
-    def within_charge(rows: IntArray, limit_w: FloatArray) -> OperatingPoints:
-        parts = []
+    def within(
+        rows: IntArray, limit_w: FloatArray, charge: bool
+    ) -> tuple[OperatingPoints, BoolArray]:
+        parts, found_any = [], np.zeros(rows.size, dtype=bool)
         for c, chosen in zip(sets, choices, strict=True):
             if not c.index.size:
                 continue
@@ -264,20 +406,36 @@ def candidate_rescale(
                 continue
             local = pos[inside]
             power = c.points["battery_power_w"][local]
-            ok = c.points["feasible"][local] | (power < 0.0)
-            ok &= (power >= limit_w[inside, np.newaxis]) & (c.penalty_w[local] < 1e11)
+            limit = limit_w[inside, np.newaxis]
+            if charge:
+                ok = c.points["feasible"][local] | (power < 0.0)
+                ok &= power >= limit
+            else:
+                ok = c.points["feasible"][local] & (power <= limit)
+            ok &= c.penalty_w[local] < 1e11
             if keep_engine:
                 engine = np.asarray(c.points["engine_on"])[local]
                 same = ok & (engine == engine[np.arange(local.size), chosen[local], np.newaxis])
                 ok = np.where(np.any(same, axis=1)[:, np.newaxis], same, ok)
-            # Charge as close to the limit as allowed (the charge balance the strategy chose
-            # changes least), deficits penalised as in the strategy's cost.
-            cost = (power - limit_w[inside, np.newaxis]) + c.penalty_w[local]
+            # Over the charge limit: charge as close to it as allowed (the charge balance
+            # the strategy chose changes least). Over the discharge limit (the bottom of
+            # the window): the least fuel that keeps the draw within it (the engine
+            # carries what the pack cannot), as `_fresh_candidates` chooses for the rules.
+            # Deficits penalised as in the strategies' cost.
+            spent = power - limit if charge else c.fuel_power_w[local]
+            cost = spent + c.penalty_w[local]
             k = np.argmin(np.where(ok, cost, np.inf), axis=1)
+            found_any[inside] = np.any(ok, axis=1)
             parts.append((inside, c.points.take(k, rows=local)))
-        return scatter_points((rows.size,), parts)
+        return scatter_points((rows.size,), parts), found_any
 
-    return Repair(rescale, within_charge)
+    def within_charge(rows: IntArray, limit_w: FloatArray) -> OperatingPoints:
+        return within(rows, limit_w, True)[0]
+
+    def within_discharge(rows: IntArray, limit_w: FloatArray) -> tuple[OperatingPoints, BoolArray]:
+        return within(rows, limit_w, False)
+
+    return Repair(rescale, within_charge, within_discharge)
 
 
 def _fresh_standstill(pt: Powertrain, steps: Steps, rows: IntArray) -> Repair:

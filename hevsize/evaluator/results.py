@@ -70,12 +70,16 @@ class UnmetDemand:
         End time of the step with the largest deficit [s] (NaN when none).
     n_steps
         Number of steps with a deficit above 1 W.
+    accessory_energy_j
+        Electrical accessory energy not served [J]: shed where the pack, at the bottom of
+        its window, could not carry it (`hevsize.evaluator.limits`).
     """
 
     energy_j: float
     max_power_w: float
     time_of_max_s: float
     n_steps: int
+    accessory_energy_j: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,6 +244,7 @@ class CycleResult:
             "engine_starts": float(self.engine_starts),
             "regen_recovered_frac": self.regen_recovered_frac,
             "unmet_energy_j": self.unmet.energy_j,
+            "unmet_accessory_energy_j": self.unmet.accessory_energy_j,
             "infeasible_steps": float(self.infeasible_steps),
             "audit_relative_residual": self.audit.relative_residual,
         }

@@ -57,6 +57,9 @@ class EcmsOutcome:
     #: Per step, the `EngineOnReason` of an engine held on by the minimum on/off-times
     #: (`hevsize.evaluator.dwell`; 0 elsewhere); None when no hold applies.
     held: np.ndarray | None = None
+    #: Per step: the battery limits started the engine the choice had off (the bottom of
+    #: the SOC window, `limits.enforce_battery_limits`); None when not repaired here.
+    limits_started: np.ndarray | None = None
 
 
 def run_ecms(
@@ -91,7 +94,9 @@ def run_ecms(
     outcome = _hybrid(
         pt, steps, params, sets, hold, soc0, soc_target, charge_depleting, start_energy_j
     )
-    return replace(outcome, ev_available=ev_ok)
+    # Where the limits started the engine, no engine-off point could serve the step.
+    started = outcome.limits_started
+    return replace(outcome, ev_available=ev_ok if started is None else ev_ok & ~started)
 
 
 def _held(
@@ -274,6 +279,7 @@ def _charge_sustaining(
         final.rescale,
         final.traced,
         held=why,
+        limits_started=final.started,
     )
 
 
@@ -284,6 +290,7 @@ class _Repaired:
 
     choices: list[IntArray]
     points: OperatingPoints
+    chosen_on: NDArray[np.bool_]
     passes: int
     traced: tuple[np.ndarray, BatteryTrace]
     rescale: Repair
@@ -291,6 +298,11 @@ class _Repaired:
     @property
     def soc(self) -> FloatArray:
         return self.traced[1].soc_frac
+
+    @property
+    def started(self) -> NDArray[np.bool_]:
+        """Steps whose engine the limits started (the choice had it off)."""
+        return np.asarray(self.points["engine_on"] & ~self.chosen_on)
 
 
 def _repaired(
@@ -306,10 +318,11 @@ def _repaired(
     `assemble` applies them; run again there, it finds nothing left to repair)."""
     tracer = battery_tracer(pt, steps, soc0, start_energy_j)
     rescale = candidate_rescale(sets, choices, hold is not None)
-    points, passes = enforce_battery_limits(
-        pt, steps, chosen_points(sets, choices, steps.n_steps), tracer, rescale
+    chosen = chosen_points(sets, choices, steps.n_steps)
+    points, passes = enforce_battery_limits(pt, steps, chosen, tracer, rescale)
+    return _Repaired(
+        choices, points, np.asarray(chosen["engine_on"]), passes, tracer(points), rescale
     )
-    return _Repaired(choices, points, passes, tracer(points), rescale)
 
 
 def _sustains(
