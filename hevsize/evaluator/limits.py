@@ -12,13 +12,19 @@ recurrence is causal, so each pass only makes later steps more feasible):
   `braking.braking_block` with the per-step charge limit (regeneration scaled down, the
   rest on the friction brakes);
 - traction steps over the discharge limit (when the strategy can re-evaluate its choice,
-  `Repair`): the chosen candidate at a wheel force scaled down by bisection until the
-  terminal power meets the limit; the force not delivered is a deficit (`unmet`);
+  `Repair`), held to it at the SOC their cuts leave (`_traction_limits`): the strategy's
+  least-fuel candidate within the limit where one delivers as much (at the bottom of the
+  SOC window, a hybrid's engine), else the chosen candidate at a wheel force scaled down
+  by bisection until the terminal power meets the limit; the force not delivered is a
+  deficit (`unmet`);
 - traction steps over the charge limit, and steps at rest (series charging) over it
   (`Repair`; for a strategy without candidates, the standstill candidates): among the
   candidates charging no more than the limit, the one charging closest to it (deficits
   penalised as in the strategies' cost), so the charge balance the strategy chose
-  changes least.
+  changes least;
+- then, where nothing keeps a step within the bottom of the window (a BEV past its
+  range), a machine at zero torque is switched off and the electrical accessories are
+  shed (`_shed_accessories`).
 """
 
 from __future__ import annotations
@@ -158,11 +164,15 @@ def _shed_accessories(
     if not np.any(low):
         return points, False
     shape = power.shape
+    # (Each machine's no-load draw, >= 0, so the fields keep adding up to the terminal power.)
     idle = {
-        m: np.asarray(points[f"{m}_electrical_power_w"] * (points[f"{m}_torque_n_m"] == 0.0))
+        m: np.maximum(
+            np.asarray(points[f"{m}_electrical_power_w"] * (points[f"{m}_torque_n_m"] == 0.0)),
+            0.0,
+        )
         for m in _MACHINES
     }
-    idle_w = np.maximum(sum(np.broadcast_to(v, shape) for v in idle.values()), 0.0)
+    idle_w = np.asarray(sum(np.broadcast_to(v, shape) for v in idle.values()))
     aux = np.array(np.broadcast_to(points["aux_electrical_w"], shape), dtype=float)
     first = int(np.argmax(low))
     rows = first + np.flatnonzero(power[first:] > 0.0)

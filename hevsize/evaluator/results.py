@@ -71,8 +71,8 @@ class UnmetDemand:
     n_steps
         Number of steps with a deficit above 1 W.
     accessory_energy_j
-        Electrical accessory energy not served [J]: shed where the pack, at the bottom of
-        its window, could not carry it (`hevsize.evaluator.limits`).
+        Electrical accessory energy shed at the bottom of the SOC window [J].
+        (Where the pack could not carry it: `hevsize.evaluator.limits`.)
     """
 
     energy_j: float
