@@ -237,3 +237,33 @@ def test_a_hybrid_at_the_bottom_of_the_window_starts_its_engine() -> None:
     bottom = np.asarray(st["engine_on"]) & (soc <= pack.soc_min_frac + 1e-3)
     assert bottom.sum() >= 5
     assert np.all(np.asarray(st["engine_on_reason"])[bottom] == EngineOnReason.demand)
+
+
+def test_no_step_is_cut_deeper_than_its_soc_requires() -> None:
+    # The test series car at a fixed s = 1.5 over US06 runs its pack to the window's
+    # bottom (0.30) several times. Before, the limits were solved with every step over
+    # them drawing its limit; steps that then took the generator left the later steps
+    # more SOC than assumed, and those stayed cut: 34 steps at SOC 0.31-0.41 delivered
+    # nothing (1.55 MJ unmet) with 85 kW of discharge limit unused, and the generator
+    # stood idle on the steps it could have carried. Now every traction step with a
+    # deficit draws its window's limit (to 1 kW) with the generator at its largest
+    # point, the rest of the demand being more than engine and pack can give.
+    from hevsize.evaluator import EcmsParams
+
+    veh = vehicle("series")
+    pack = veh.battery
+    assert pack is not None
+    result = evaluate(veh, load_cycle("us06"), strategy=EcmsParams(equivalence_factor=1.5))
+    assert abs(result.audit.relative_residual) <= 1e-9
+    st = {k: np.asarray(v) for k, v in result.steps.items()}
+    short = (st["deficit_power_w"] > 1.0) & (st["wheel_power_w"] > 0.0)
+    assert short.sum() >= 3  # the run does reach the bottom with demand to spare
+    assert result.soc_min_frac <= pack.soc_min_frac + 1e-3
+    limit = pack.max_discharge_power_in_window_w(st["soc_frac"][short], st["dt_s"][short])
+    assert np.all(st["battery_power_w"][short] >= limit - 1e3)
+    gen = st["generator_electrical_power_w"]
+    assert np.all(gen[short] == pytest.approx(gen.min(), rel=1e-9))
+    # The DC bus by hand: battery = generator + traction machine + accessories.
+    bus = gen + st["rear_machine_electrical_power_w"] + st["front_machine_electrical_power_w"]
+    bus = bus + st["aux_electrical_w"]
+    assert st["battery_power_w"][short] == pytest.approx(bus[short], abs=1e-6)

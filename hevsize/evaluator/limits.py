@@ -14,9 +14,11 @@ recurrence is causal, so each pass only makes later steps more feasible):
 - traction steps over the discharge limit (when the strategy can re-evaluate its choice,
   `Repair`), held to it at the SOC their cuts leave (`_traction_limits`): the strategy's
   least-fuel candidate within the limit where one delivers as much (at the bottom of the
-  SOC window, a hybrid's engine), else the chosen candidate at a wheel force scaled down
-  by bisection until the terminal power meets the limit; the force not delivered is a
-  deficit (`unmet`);
+  SOC window, a hybrid's engine), else the chosen candidate (or the one drawing least,
+  where it delivers more) at a wheel force scaled down by bisection until the terminal
+  power meets the limit; the force not delivered is a deficit (`unmet`). A step cut so
+  that it draws less than the limit of the SOC a later pass leaves it (`_slack_rows`) is
+  taken back to the strategy's point and held to the limit again;
 - traction steps over the charge limit, and steps at rest (series charging) over it
   (`Repair`; for a strategy without candidates, the standstill candidates): among the
   candidates charging no more than the limit, the one charging closest to it (deficits
@@ -69,18 +71,21 @@ class Repair:
     ``within_discharge(rows, limit_w)``: per step the candidate of least fuel power with
     terminal power at or below ``limit_w`` (deficit penalty added), and whether there is
     one.
+    ``rescale_least(rows, scale)``: as ``rescale``, for the candidate drawing least from
+    the battery at full wheel force (where an engine carries most of the step).
     """
 
     rescale: Callable[[IntArray, FloatArray], OperatingPoints]
     within_charge: Callable[[IntArray, FloatArray], OperatingPoints]
     within_discharge: Callable[[IntArray, FloatArray], tuple[OperatingPoints, BoolArray]]
+    rescale_least: Callable[[IntArray, FloatArray], OperatingPoints]
 
 
 #: Trace, given the chosen points (terminal power with the engine starts included).
 Tracer = Callable[[OperatingPoints], tuple[FloatArray, BatteryTrace]]
 
 #: Fixed-point passes (trace, re-evaluate the steps beyond a limit).
-_PASSES = 4
+_PASSES = 8
 #: Bisection steps of the traction scale (as `braking._BISECTION_STEPS`).
 _BISECTION_STEPS = 40
 
@@ -206,14 +211,24 @@ def _repair_passes(
     regen = np.flatnonzero((points["mode"] == Mode.braking) & (points["battery_power_w"] < 0.0))
     changed_passes = 0
     stuck = np.zeros(0, np.intp)
+    # Traction steps whose wheel force a pass scaled down below the strategy's point.
+    scaled = np.zeros(0, np.intp)
     for _ in range(_PASSES):
         # The braking steps from their own points, held to the limits of the SOC that the
         # other steps (as repaired so far) leave them.
         points, regen_cut = _braking_at_actual_limits(pt, steps, points, original, regen, tracer)
         power, tr = tracer(points)
+        # Steps cut at a limit that a later step's repair (the engine taking over) has since
+        # raised: back to the strategy's point, and held to the limit again if over it.
+        slack = _slack_rows(pack, steps, power, tr, scaled)
+        restored = bool(slack.size)
+        if restored:
+            points = _replace_rows(points, slack, _rows_of(original, slack))
+            scaled, stuck = np.setdiff1d(scaled, slack), np.setdiff1d(stuck, slack)
+            power, tr = tracer(points)
         bad = ~tr.feasible
         if not np.any(bad):
-            return points, changed_passes + int(regen_cut)
+            return points, changed_passes + int(regen_cut or restored)
         soc = tr.soc_frac[:-1]
         start_w = power - points["battery_power_w"]
         mode = points["mode"]
@@ -251,6 +266,8 @@ def _repair_passes(
         if repair is not None and traction.size:
             limit, floor = _traction_limits(pack, steps, power, tr, traction, repair, start_w)
             new = _within_discharge(repair, points, traction, limit, start_w[traction])
+            cut = new["deficit_force_n"] > _rows_of(original, traction)["deficit_force_n"] + 1e-9
+            scaled = np.union1d(np.setdiff1d(scaled, traction), traction[cut])
             points = _replace_rows(points, traction, new)
             # A step no candidate brings within its limit (its accessories alone exceed
             # it) stays over: not again.
@@ -262,10 +279,40 @@ def _repair_passes(
             new = repair.within_charge(charging, limit)
             points = _replace_rows(points, charging, new)
             changed = True
-        changed_passes += int(changed or regen_cut)
+        changed_passes += int(changed or regen_cut or restored)
         if not changed:
             return points, changed_passes
     return points, changed_passes
+
+
+def _rows_of(points: OperatingPoints, rows: IntArray) -> OperatingPoints:
+    """The points of steps `rows` (every field at shape ``(rows.size,)``)."""
+    return OperatingPoints(
+        {n: np.broadcast_to(v, points.shape)[rows] for n, v in points.arrays.items()}
+    )
+
+
+#: Headroom under the discharge limit that marks a step cut at it as cut too far [W]: well
+#: above the bisection's resolution (`_BISECTION_STEPS`, ~1e-7 W on a 100 kW step), well
+#: below any demand worth restoring.
+_SLACK_W = 1.0
+
+
+def _slack_rows(
+    pack: BatteryPack, steps: Steps, power: FloatArray, tr: BatteryTrace, scaled: IntArray
+) -> IntArray:
+    """The steps of `scaled` (wheel force cut at the discharge limit by an earlier pass)
+    drawing more than `_SLACK_W` less than the limit of their SOC on the trace `tr`.
+
+    `_traction_limits` solves the limits with every step over them drawing its limit; a
+    step that then takes an engine candidate draws less (or charges), so the steps after it
+    have more SOC than those limits assumed, and their cuts were deeper than needed.
+    """
+    if not scaled.size:
+        return scaled
+    soc = tr.soc_frac[:-1][scaled]
+    limit = pack.max_discharge_power_in_window_w(soc, steps.dt_s[scaled])
+    return scaled[power[scaled] < np.asarray(limit) - _SLACK_W]
 
 
 def _within_discharge(
@@ -284,15 +331,19 @@ def _within_discharge(
     over = np.flatnonzero(points["battery_power_w"][rows] + start_w > limit_w)
     if not over.size:
         return scaled
+    # The candidate drawing least, scaled to the limit, where it delivers more (a series
+    # car at the bottom of its window: the generator carries part of the step, where the
+    # chosen EV point scaled to the limit delivers nothing).
+    least = _bisect_traction(repair.rescale_least, rows[over], limit_w[over], start_w[over])
+    more = least["deficit_force_n"] < scaled["deficit_force_n"][over] - 1e-6
+    if np.any(more):
+        scaled = _replace_rows(scaled, over[more], _rows_of(least, np.flatnonzero(more)))
     other, found = repair.within_discharge(rows[over], limit_w[over] - start_w[over])
     # Only where that candidate delivers at least what the scaled point does.
     take = found & (other["deficit_force_n"] <= scaled["deficit_force_n"][over] + 1e-9)
     if not np.any(take):
         return scaled
-    picked = OperatingPoints(
-        {n: np.broadcast_to(v, other.shape)[take] for n, v in other.arrays.items()}
-    )
-    return _replace_rows(scaled, over[take], picked)
+    return _replace_rows(scaled, over[take], _rows_of(other, np.flatnonzero(take)))
 
 
 def _traction_limits(
@@ -355,10 +406,7 @@ def _braking_at_actual_limits(
     assert pack is not None
     if not rows.size:
         return points, False
-    own_points = OperatingPoints(
-        {n: np.broadcast_to(v, original.shape)[rows] for n, v in original.arrays.items()}
-    )
-    points = _replace_rows(points, rows, own_points)
+    points = _replace_rows(points, rows, _rows_of(original, rows))
     power, tr = tracer(points)
     own = power[rows]
     clipped, _ = limited_powers(pack, power, steps.dt_s, float(tr.soc_frac[0]), rows, side="charge")
@@ -380,9 +428,9 @@ def candidate_rescale(
     charge limit takes a candidate with the chosen one's engine state where one is within
     the limit, so the repair does not undo the hold."""
 
-    def rescale(rows: IntArray, scale: FloatArray) -> OperatingPoints:
+    def rescaled(rows: IntArray, scale: FloatArray, picks: list[IntArray]) -> OperatingPoints:
         parts = []
-        for c, k in zip(sets, choices, strict=True):
+        for c, k in zip(sets, picks, strict=True):
             found = c.points
             if not found.blocks or not c.index.size:
                 continue
@@ -402,6 +450,22 @@ def candidate_rescale(
                     )
                 offset += block.n_candidates
         return scatter_points((rows.size,), parts)
+
+    def rescale(rows: IntArray, scale: FloatArray) -> OperatingPoints:
+        return rescaled(rows, scale, choices)
+
+    least: list[IntArray] = []
+
+    def rescale_least(rows: IntArray, scale: FloatArray) -> OperatingPoints:
+        if not least:
+            # Per step the candidate drawing least at full force, of those a limit can
+            # scale (feasible but for the battery); the chosen one where there is none.
+            for c, k in zip(sets, choices, strict=True):
+                usable = c.penalty_w < 1e11
+                power = np.where(usable, c.points["battery_power_w"], np.inf)
+                pick = np.argmin(power, axis=1) if power.size else k
+                least.append(np.where(np.any(usable, axis=1), pick, k) if power.size else k)
+        return rescaled(rows, scale, least)
 
     def within(
         rows: IntArray, limit_w: FloatArray, charge: bool
@@ -445,7 +509,7 @@ def candidate_rescale(
     def within_discharge(rows: IntArray, limit_w: FloatArray) -> tuple[OperatingPoints, BoolArray]:
         return within(rows, limit_w, False)
 
-    return Repair(rescale, within_charge, within_discharge)
+    return Repair(rescale, within_charge, within_discharge, rescale_least)
 
 
 def _fresh_standstill(pt: Powertrain, steps: Steps, rows: IntArray) -> Repair:
