@@ -13,7 +13,7 @@ from hevsize.evaluator.audit import EnergyAudit, energy_audit
 from hevsize.evaluator.axes import COST_FIELDS
 from hevsize.evaluator.battery_path import WINDOW_TOL_FRAC, BatteryTrace, battery_trace
 from hevsize.evaluator.candidates import CandidateSet
-from hevsize.evaluator.limits import Repair, Tracer, enforce_battery_limits
+from hevsize.evaluator.limits import Repair, Tracer, enforce_battery_limits, started_by_limits
 from hevsize.evaluator.paths import Powertrain, Steps
 from hevsize.evaluator.points import DEFICIT_THRESHOLD_W, Mode, OperatingPoints, scatter_points
 from hevsize.evaluator.reasons import final_reasons
@@ -228,6 +228,7 @@ def assemble(
     rule_reasons: NDArray[np.intp] | None = None,
     ev_available: NDArray[np.bool_] | None = None,
     held: NDArray[np.intp] | None = None,
+    within_limits: bool = False,
 ) -> CycleResult:
     """Battery limits at the actual SOC (`limits.enforce_battery_limits`), battery trace,
     audit and summary of the chosen points (`traced`: a terminal power and its trace the
@@ -235,14 +236,17 @@ def assemble(
     of charge for `soc_corrected_fuel_kg`, NaN where the strategy has none). The engine-on
     reasons (`reasons.final_reasons`) come from the rules' labels (`rule_reasons`) or, for
     ECMS, from where an engine-off point was available (`ev_available`) and where the
-    minimum on/off-times held the engine on (`held`)."""
+    minimum on/off-times held the engine on (`held`). With `within_limits`, the points
+    are already `enforce_battery_limits`' output on this trace (ECMS's charge-sustaining
+    search, which masks its own `ev_available`), and the limits are not applied again."""
     veh = pt.vehicle
     tracer = battery_tracer(pt, steps, soc0, start_energy_j, traced)
-    chosen_on = points["engine_on"]
-    points, passes = enforce_battery_limits(pt, steps, points, tracer, rescale)
-    if ev_available is not None:
-        # Where the limits started the engine, no engine-off point could serve the step.
-        ev_available = ev_available & ~(points["engine_on"] & ~chosen_on)
+    passes = 0
+    if not within_limits:
+        chosen = points
+        points, passes = enforce_battery_limits(pt, steps, points, tracer, rescale)
+        if ev_available is not None:
+            ev_available = ev_available & ~started_by_limits(chosen, points)
     # A strategy that brought its points within the limits itself reports its passes.
     own = (diagnostics or {}).get("battery_limit_passes", 0)
     passes = max(passes, own if isinstance(own, int) else 0)

@@ -142,6 +142,12 @@ def enforce_battery_limits(
     return points, passes + int(shed)
 
 
+def started_by_limits(chosen: OperatingPoints, limited: OperatingPoints) -> BoolArray:
+    """Steps whose engine `enforce_battery_limits` started (off in the `chosen` points, on
+    in the `limited` ones): there no engine-off point could serve the step."""
+    return np.asarray(limited["engine_on"] & ~chosen["engine_on"])
+
+
 #: The machines whose electrical power is in the terminal power (`blocks._battery_power`).
 _MACHINES = ("p2", "front_machine", "rear_machine", "generator")
 

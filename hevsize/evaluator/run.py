@@ -108,8 +108,10 @@ def evaluate(
         points, s, diagnostics = out.points, out.equivalence_factor, out.diagnostics
         rescale, traced, marginal = out.rescale, out.traced, out.fuel_per_charge_j_per_c
         rules, ev_ok, held = None, out.ev_available, out.held
+        within = out.limits_started is not None
     else:
         rescale, traced, marginal, ev_ok, held = None, None, float("nan"), None, None
+        within = False
         points, rules, diagnostics = run_rule_based(
             pt,
             steps,
@@ -143,4 +145,5 @@ def evaluate(
         rule_reasons=rules,
         ev_available=ev_ok,
         held=held,
+        within_limits=within,
     )

@@ -25,7 +25,12 @@ from hevsize.evaluator.ecms import (
     net_charge_c,
     solve_charge_sustaining,
 )
-from hevsize.evaluator.limits import Repair, candidate_rescale, enforce_battery_limits
+from hevsize.evaluator.limits import (
+    Repair,
+    candidate_rescale,
+    enforce_battery_limits,
+    started_by_limits,
+)
 from hevsize.evaluator.paths import FloatArray, Powertrain, Steps
 from hevsize.evaluator.points import OperatingPoints
 from hevsize.evaluator.reasons import ev_available
@@ -290,7 +295,7 @@ class _Repaired:
 
     choices: list[IntArray]
     points: OperatingPoints
-    chosen_on: NDArray[np.bool_]
+    chosen: OperatingPoints
     passes: int
     traced: tuple[np.ndarray, BatteryTrace]
     rescale: Repair
@@ -302,7 +307,7 @@ class _Repaired:
     @property
     def started(self) -> NDArray[np.bool_]:
         """Steps whose engine the limits started (the choice had it off)."""
-        return np.asarray(self.points["engine_on"] & ~self.chosen_on)
+        return started_by_limits(self.chosen, self.points)
 
 
 def _repaired(
@@ -315,14 +320,12 @@ def _repaired(
     start_energy_j: float,
 ) -> _Repaired:
     """`choices` within the battery limits (`limits.enforce_battery_limits`, as
-    `assemble` applies them; run again there, it finds nothing left to repair)."""
+    as `assemble` applies them to the points of the other strategies)."""
     tracer = battery_tracer(pt, steps, soc0, start_energy_j)
     rescale = candidate_rescale(sets, choices, hold is not None)
     chosen = chosen_points(sets, choices, steps.n_steps)
     points, passes = enforce_battery_limits(pt, steps, chosen, tracer, rescale)
-    return _Repaired(
-        choices, points, np.asarray(chosen["engine_on"]), passes, tracer(points), rescale
-    )
+    return _Repaired(choices, points, chosen, passes, tracer(points), rescale)
 
 
 def _sustains(
