@@ -59,6 +59,8 @@ class PackTable:
     max_voltage_v: FloatArray
     #: Top of the usable SOC window [-], per design (no charging past it).
     soc_max_frac: FloatArray
+    #: Bottom of the usable SOC window [-], per design (no discharge past it).
+    soc_min_frac: FloatArray
 
     @classmethod
     def from_packs(cls, packs: list[BatteryPack]) -> PackTable:
@@ -78,6 +80,7 @@ class PackTable:
             min_voltage_v=np.array([p.cell.min_voltage_v * p.n_series for p in packs]),
             max_voltage_v=np.array([p.cell.max_voltage_v * p.n_series for p in packs]),
             soc_max_frac=np.array([p.soc_max_frac for p in packs]),
+            soc_min_frac=np.array([p.soc_min_frac for p in packs]),
         )
 
     def soc_change(self, power_w: FloatArray, soc: FloatArray, dt_s: float) -> FloatArray:
@@ -312,6 +315,7 @@ class _PackCurves:
     min_voltage_v: float
     max_voltage_v: float
     soc_max_frac: float
+    soc_min_frac: float
 
     @classmethod
     def of(cls, table: PackTable, d: int) -> _PackCurves:
@@ -328,6 +332,7 @@ class _PackCurves:
             float(table.min_voltage_v[d]),
             float(table.max_voltage_v[d]),
             float(table.soc_max_frac[d]),
+            float(table.soc_min_frac[d]),
         )
 
     def _cell(self, soc: float) -> tuple[int, float]:
@@ -347,8 +352,9 @@ class _PackCurves:
 
     def limited_soc_change(self, power_w: float, soc: float, dt_s: float) -> float:
         """`soc_change` of `power_w` clipped to ``[max_charge_power_in_window_w(soc, dt),
-        max_discharge_power_w(soc)]`` (`BatteryPack`'s expressions on this table's Voc and
-        R; the window's top as the SOC change it leaves): the power the limits leave a
+        max_discharge_power_in_window_w(soc, dt)]`` (`BatteryPack`'s expressions on this
+        table's Voc and R; the window's top and bottom as the SOC change they leave: no
+        change past them, none at all from outside the window): the power the limits leave a
         step, which `limits.enforce_battery_limits` then gives the chosen point, so that
         the rules steer by the SOC the pack will have."""
         # `_cell`, inlined: this runs once per step and rule run.
@@ -362,12 +368,12 @@ class _PackCurves:
                 min(self.max_discharge_a, (voc - self.min_voltage_v) / r, voc / (2 * r)), 0.0
             )
             power_w = min(power_w, voc * current - r * current**2)
+            return max(self._change(power_w, voc, r, dt_s), min(self.soc_min_frac - soc, 0.0))
         else:
             r = (1 - w) * self.r_chg_ohm[i] + w * self.r_chg_ohm[i + 1]
             current = max(min(self.max_charge_a, (self.max_voltage_v - voc) / r), 0.0)
             power_w = max(power_w, -(voc * current + r * current**2))
             return min(self._change(power_w, voc, r, dt_s), max(self.soc_max_frac - soc, 0.0))
-        return self._change(power_w, voc, r, dt_s)
 
     def _change(self, power_w: float, voc: float, r: float, dt_s: float) -> float:
         """SOC change of one step at terminal power `power_w` (R-int current, beyond the
