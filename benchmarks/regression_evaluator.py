@@ -5,7 +5,9 @@ of ``tests/evaluator_vehicles.py`` and the shipped ``requirements_specs/vehicle_
 over UDDS, HWFET, US06 and WLTC 3b with ECMS and the rule-based strategy (plus a few
 option variants): the summary numbers, every audit term and every per-step array.
 ``python benchmarks/regression_evaluator.py check [file.npz]`` recomputes them and prints
-the largest relative difference per quantity (exit 1 above ``--rtol``, default 1e-9).
+the largest relative difference per quantity (exit 1 above ``--rtol``, default 1e-9); the
+audit's residuals, rounding noise, are checked as values (within ``--rtol`` of the audit's
+energy), not as differences.
 """
 
 from __future__ import annotations
@@ -123,10 +125,17 @@ def check(path: Path, rtol: float) -> int:
     new = {k: v for k, v in new.items() if k.split("|", 1)[1] in known}
     worst: dict[str, tuple[float, str]] = {}
     for key in sorted(set(old) | set(new)):
-        quantity = key.split("|", 1)[1]
+        case, quantity = key.split("|", 1)
         diff = (
             relative_difference(old[key], new[key]) if key in old and key in new else float("inf")
         )
+        if quantity.startswith("audit.") and "residual" in quantity and key in new:
+            # Rounding noise, not a result: the residual itself (relative to the audit's
+            # fuel and battery energy) must stay within the tolerance.
+            energy = abs(float(new[f"{case}|audit.fuel_chemical_j"]))
+            energy += abs(float(new[f"{case}|audit.battery_chemical_j"]))
+            value = abs(float(new[key]))
+            diff = value if quantity == "audit.relative_residual" else value / max(energy, 1e-300)
         if diff >= worst.get(quantity, (-1.0, ""))[0]:
             worst[quantity] = (diff, key.split("|", 1)[0])
     failed = 0

@@ -189,7 +189,7 @@ def test_a_bev_past_its_range_stops_at_the_bottom_of_the_window() -> None:
     # regeneration returns; at rest the accessories are shed, and the energy audit closes.
     veh = vehicle("bev")
     pack = veh.battery
-    assert pack is not None
+    assert pack is not None and veh.front_axle is None  # (the wheel balance below)
     one = evaluate(veh, UDDS)
     result = evaluate(veh, UDDS.repeat(16))
     st = result.steps
@@ -210,9 +210,14 @@ def test_a_bev_past_its_range_stops_at_the_bottom_of_the_window() -> None:
     assert driven == pytest.approx(window_j / per_m, rel=0.03)
     assert result.unmet.accessory_energy_j > 0.0
     assert abs(result.audit.relative_residual) <= 1e-9
-    # What is left below the bottom: light braking on a machine whose no-load loss exceeds
-    # its regeneration (it draws while braking), 1e-4 of SOC here (docs/evaluator.md).
-    assert result.soc_min_frac >= pack.soc_min_frac - 2e-4
+    # Nothing below the bottom: light braking on a machine whose loss exceeds its
+    # regeneration (it drew while braking, and took the SOC 1e-4 below) switches the
+    # machine off, its braking force on the friction brakes: the wheel balance holds.
+    assert result.soc_min_frac >= pack.soc_min_frac - 1e-12
+    assert result.soc_in_window and result.battery_limit_steps == 0
+    forces = ("rear_force_n", "friction_brake_force_n", "deficit_force_n")
+    balance = sum(np.asarray(st[f]) for f in forces) - np.asarray(st["wheel_force_n"])
+    assert np.max(np.abs(balance)) <= 1e-9 * np.max(np.abs(np.asarray(st["wheel_force_n"])))
     with pytest.raises(UnmetDemandError):
         evaluate(veh, UDDS.repeat(16), on_unmet="error")
 
@@ -258,7 +263,9 @@ def test_no_step_is_cut_deeper_than_its_soc_requires() -> None:
     st = {k: np.asarray(v) for k, v in result.steps.items()}
     short = (st["deficit_power_w"] > 1.0) & (st["wheel_power_w"] > 0.0)
     assert short.sum() >= 3  # the run does reach the bottom with demand to spare
-    assert result.soc_min_frac <= pack.soc_min_frac + 1e-3
+    assert pack.soc_min_frac - 1e-12 <= result.soc_min_frac <= pack.soc_min_frac + 1e-3
+    assert result.soc_in_window and result.battery_limit_steps == 0
+    assert result.summary()["infeasible_steps"] == 0
     limit = pack.max_discharge_power_in_window_w(st["soc_frac"][short], st["dt_s"][short])
     assert np.all(st["battery_power_w"][short] >= limit - 1e3)
     gen = st["generator_electrical_power_w"]

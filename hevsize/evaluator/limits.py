@@ -4,8 +4,9 @@ A strategy chooses with the battery at a reference SOC; the SOC trace then gives
 limits ``max_charge_power_in_window_w(SOC_k, dt_k) <= P_k <=
 max_discharge_power_in_window_w(SOC_k, dt_k)`` (the cells' current and voltage limits, no
 charging past the top of the SOC window and no discharge past its bottom).
-Steps beyond them are re-evaluated and the trace is redone (a few fixed-point passes; the
-recurrence is causal, so each pass only makes later steps more feasible):
+Steps beyond them are re-evaluated and the trace is redone (a few fixed-point passes, at
+most `_PASSES`; the recurrence is causal, so a cut only makes later steps more feasible,
+and a step taken back to the strategy's point less):
 
 - braking steps (built at the window's loosest charge limit): first, all at once, held to
   the limit of their actual SOC (`_braking_at_actual_limits`), then as any other step:
@@ -25,14 +26,15 @@ recurrence is causal, so each pass only makes later steps more feasible):
   penalised as in the strategies' cost), so the charge balance the strategy chose
   changes least;
 - then, where nothing keeps a step within the bottom of the window (a BEV past its
-  range), a machine at zero torque is switched off and the electrical accessories are
-  shed (`_shed_accessories`).
+  range), a machine at zero torque, or drawing while braking, is switched off and the
+  electrical accessories are shed (`_shed_accessories`); what that leaves the later steps
+  is given to them by the passes once more, and the loads shed again (`_SHED_ROUNDS`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -86,8 +88,15 @@ Tracer = Callable[[OperatingPoints], tuple[FloatArray, BatteryTrace]]
 
 #: Fixed-point passes (trace, re-evaluate the steps beyond a limit).
 _PASSES = 8
-#: Bisection steps of the traction scale (as `braking._BISECTION_STEPS`).
+#: Rounds of shedding and passes again (`enforce_battery_limits`).
+_SHED_ROUNDS = 2
+#: The traction scale's root search: the bracket it ends in is at most
+#: ``2**-_BISECTION_STEPS`` wide (as `braking._BISECTION_STEPS`), ...
 _BISECTION_STEPS = 40
+#: ... or its power within this of the limit [W] (plus 1e-12 of the limit), ...
+_ROOT_TOL_W = 1e-6
+#: ... after at most this many evaluations (bisection's own count).
+_ROOT_STEPS = 40
 
 
 def _replace_rows(points: OperatingPoints, rows: IntArray, new: OperatingPoints) -> OperatingPoints:
@@ -111,17 +120,55 @@ def _bisect_traction(
     start_w: FloatArray,
 ) -> OperatingPoints:
     """Largest force scale in [0, 1] with terminal power <= `limit_w` at each row (1 where
-    the unscaled point already meets it)."""
+    the unscaled point already meets it; 0 where not even zero force does).
+
+    The root of ``P(scale) = limit`` by the Illinois variant of regula falsi, which keeps
+    a bracket ``[lo, hi]`` with ``P(lo) <= limit < P(hi)`` as bisection does and converges
+    superlinearly on a smooth ``P`` (Dowell & Jarratt, "A modified regula falsi method for
+    computing the root of an equation", BIT 11, 1971); each row stops when the bracket is
+    narrower than ``2**-_BISECTION_STEPS`` or ``P(lo)`` is within `_ROOT_TOL_W` of the
+    limit, and the result is ``lo`` (within the limit). Only the rows not yet settled are
+    re-evaluated.
+    """
     full = rescale(rows, np.ones(rows.size))
-    lo, hi = np.zeros(rows.size), np.ones(rows.size)
-    if np.all(full["battery_power_w"] + start_w <= limit_w):
+    target = limit_w - start_w
+    met = full["battery_power_w"] <= target
+    if np.all(met):
         return full
-    for _ in range(_BISECTION_STEPS):
-        mid = 0.5 * (lo + hi)
-        ok = rescale(rows, mid)["battery_power_w"] + start_w <= limit_w
-        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-    met = full["battery_power_w"] + start_w <= limit_w
+    active = np.flatnonzero(~met)
+    lo, hi = np.zeros(rows.size), np.ones(rows.size)
+    f_hi = np.asarray(full["battery_power_w"] - target, dtype=float)
+    f_lo = np.asarray(rescale(rows[active], np.zeros(active.size))["battery_power_w"], dtype=float)
+    f_lo = _scatter(rows.size, active, f_lo - target[active])
+    side = np.zeros(rows.size, np.int8)  # the end kept last (+1 lo, -1 hi), for Illinois
+    # Not even zero force meets the limit: scale 0 (the floor; `_traction_limits`).
+    active = active[f_lo[active] < 0.0]
+    for _ in range(_ROOT_STEPS):
+        if not active.size:
+            break
+        a_lo, a_hi, g_lo, g_hi = lo[active], hi[active], f_lo[active], f_hi[active]
+        x = (a_lo * g_hi - a_hi * g_lo) / (g_hi - g_lo)
+        x = np.where(np.isfinite(x) & (x > a_lo) & (x < a_hi), x, 0.5 * (a_lo + a_hi))
+        f = rescale(rows[active], x)["battery_power_w"] - target[active]
+        ok = f <= 0.0
+        lo[active] = np.where(ok, x, a_lo)
+        hi[active] = np.where(ok, a_hi, x)
+        # Illinois: the end kept twice in a row has its value halved.
+        kept = side[active]
+        f_lo[active] = np.where(ok, f, np.where(kept == 1, 0.5 * g_lo, g_lo))
+        f_hi[active] = np.where(ok, np.where(kept == -1, 0.5 * g_hi, g_hi), f)
+        side[active] = np.where(ok, -1, 1)
+        tol = _ROOT_TOL_W + 1e-12 * np.abs(target[active])
+        settled = (hi[active] - lo[active] <= 2.0**-_BISECTION_STEPS) | (ok & (f >= -tol))
+        active = active[~settled]
     return rescale(rows, np.where(met, 1.0, lo))
+
+
+def _scatter(n: int, index: IntArray, values: FloatArray) -> FloatArray:
+    """An array of `n` zeros with `values` at `index`."""
+    out = np.zeros(n)
+    out[index] = values
+    return out
 
 
 def enforce_battery_limits(
@@ -137,9 +184,36 @@ def enforce_battery_limits(
     accessories shed (`_shed_accessories`)."""
     if pt.vehicle.battery is None:
         return points, 0
-    points, passes = _repair_passes(pt, steps, points, tracer, rescale)
-    points, shed = _shed_accessories(pt, steps, points, tracer)
-    return points, passes + int(shed)
+    cuts = _Cuts(points)
+    points, passes = _repair_passes(pt, steps, points, tracer, rescale, cuts)
+    for last in range(_SHED_ROUNDS)[::-1]:
+        points, shed = _shed_accessories(pt, steps, points, tracer)
+        passes += int(shed)
+        if not shed or not last:
+            break
+        # What is shed leaves the later steps more SOC: steps cut before may draw more.
+        points, more = _repair_passes(pt, steps, points, tracer, rescale, cuts)
+        passes += more
+    return points, passes
+
+
+@dataclass
+class _Cuts:
+    """What the passes of `_repair_passes` carry from one call to the next.
+
+    Attributes
+    ----------
+    original
+        The strategy's chosen points (before any repair).
+    scaled
+        Traction steps whose wheel force a pass scaled down below the strategy's point.
+    stuck
+        Traction steps no candidate brings within their limit (not tried again).
+    """
+
+    original: OperatingPoints
+    scaled: IntArray = field(default_factory=lambda: np.zeros(0, np.intp))
+    stuck: IntArray = field(default_factory=lambda: np.zeros(0, np.intp))
 
 
 def started_by_limits(chosen: OperatingPoints, limited: OperatingPoints) -> BoolArray:
@@ -150,6 +224,8 @@ def started_by_limits(chosen: OperatingPoints, limited: OperatingPoints) -> Bool
 
 #: The machines whose electrical power is in the terminal power (`blocks._battery_power`).
 _MACHINES = ("p2", "front_machine", "rear_machine", "generator")
+#: The e-axle machines and the axle whose force and reduction loss are theirs alone.
+_EAXLES = {"front_machine": "front", "rear_machine": "rear"}
 
 
 def _shed_accessories(
@@ -164,7 +240,8 @@ def _shed_accessories(
     it (one fixed point, `battery_path.limited_powers`), no lower than its power without
     the loads it can shed: first a machine at zero torque (its inverter switched off: a
     loss map's no-load draw, which then comes, as drag, from the wheels the backward model
-    moves along the trace regardless), then the electrical accessories
+    moves along the trace regardless) or an e-axle's machine drawing while braking (its
+    braking force then on the friction brakes), then the electrical accessories
     (``aux_electrical_w``). The energy audit closes on the loads served, and
     `hevsize.evaluator.assemble` reports the accessories shed as unmet accessory energy.
     """
@@ -175,10 +252,21 @@ def _shed_accessories(
     if not np.any(low):
         return points, False
     shape = power.shape
+    braking = np.asarray(points["mode"] == Mode.braking)
+    # An e-axle's machine that draws while braking (its loss over its light regeneration).
+    drawing = {
+        m: braking
+        & (np.asarray(points[f"{m}_torque_n_m"]) < 0.0)
+        & (np.asarray(points[f"{m}_electrical_power_w"]) > 0.0)
+        for m in _EAXLES
+    }
     # (Each machine's no-load draw, >= 0, so the fields keep adding up to the terminal power.)
     idle = {
         m: np.maximum(
-            np.asarray(points[f"{m}_electrical_power_w"] * (points[f"{m}_torque_n_m"] == 0.0)),
+            np.asarray(
+                points[f"{m}_electrical_power_w"]
+                * ((points[f"{m}_torque_n_m"] == 0.0) | drawing.get(m, False))
+            ),
             0.0,
         )
         for m in _MACHINES
@@ -197,6 +285,18 @@ def _shed_accessories(
         arrays[f"{m}_electrical_power_w"] = np.where(
             cut, points[f"{m}_electrical_power_w"] - draw, points[f"{m}_electrical_power_w"]
         )
+    # A machine switched off while braking: its braking force goes to the friction brakes
+    # (the wheel balance and, as the block built the reduction's loss as the difference of
+    # wheel and machine power, the energy audit unchanged).
+    friction = np.array(np.broadcast_to(points["friction_brake_force_n"], shape), dtype=float)
+    for m, axle in _EAXLES.items():
+        off = cut & drawing[m]
+        if np.any(off):
+            force = np.broadcast_to(points[f"{axle}_force_n"], shape)
+            friction = np.where(off, friction + force, friction)
+            for name in (f"{m}_torque_n_m", f"{axle}_force_n", f"{axle}_reduction_loss_w"):
+                arrays[name] = np.where(off, 0.0, points[name])
+    arrays["friction_brake_force_n"] = friction
     aux_shed = np.where(cut, np.maximum(power - clipped - idle_w, 0.0), 0.0)
     arrays["aux_electrical_w"] = aux - aux_shed
     arrays["battery_power_w"] = points["battery_power_w"] - np.where(cut, idle_w, 0.0) - aux_shed
@@ -209,16 +309,17 @@ def _repair_passes(
     points: OperatingPoints,
     tracer: Tracer,
     rescale: Repair | None,
+    cuts: _Cuts,
 ) -> tuple[OperatingPoints, int]:
-    """The fixed-point passes of `enforce_battery_limits` (module docstring)."""
+    """The fixed-point passes of `enforce_battery_limits` (module docstring), from
+    `points` (the strategy's, or the passes' and `_shed_accessories`' result so far) with
+    the steps `cuts` records."""
     pack = pt.vehicle.battery
     assert pack is not None
-    original = points
-    regen = np.flatnonzero((points["mode"] == Mode.braking) & (points["battery_power_w"] < 0.0))
+    original = cuts.original
+    regen = np.flatnonzero((original["mode"] == Mode.braking) & (original["battery_power_w"] < 0.0))
     changed_passes = 0
-    stuck = np.zeros(0, np.intp)
-    # Traction steps whose wheel force a pass scaled down below the strategy's point.
-    scaled = np.zeros(0, np.intp)
+    stuck, scaled = cuts.stuck, cuts.scaled
     for _ in range(_PASSES):
         # The braking steps from their own points, held to the limits of the SOC that the
         # other steps (as repaired so far) leave them.
@@ -234,6 +335,7 @@ def _repair_passes(
             power, tr = tracer(points)
         bad = ~tr.feasible
         if not np.any(bad):
+            cuts.scaled, cuts.stuck = scaled, stuck
             return points, changed_passes + int(regen_cut or restored)
         soc = tr.soc_frac[:-1]
         start_w = power - points["battery_power_w"]
@@ -287,7 +389,8 @@ def _repair_passes(
             changed = True
         changed_passes += int(changed or regen_cut or restored)
         if not changed:
-            return points, changed_passes
+            break
+    cuts.scaled, cuts.stuck = scaled, stuck
     return points, changed_passes
 
 
@@ -341,7 +444,7 @@ def _within_discharge(
     # car at the bottom of its window: the generator carries part of the step, where the
     # chosen EV point scaled to the limit delivers nothing).
     least = _bisect_traction(repair.rescale_least, rows[over], limit_w[over], start_w[over])
-    more = least["deficit_force_n"] < scaled["deficit_force_n"][over] - 1e-6
+    more = least["feasible"] & (least["deficit_force_n"] < scaled["deficit_force_n"][over] - 1e-6)
     if np.any(more):
         scaled = _replace_rows(scaled, over[more], _rows_of(least, np.flatnonzero(more)))
     other, found = repair.within_discharge(rows[over], limit_w[over] - start_w[over])
