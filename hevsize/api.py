@@ -149,6 +149,7 @@ def cycle_result_row(result: CycleResult) -> dict[str, Any]:
         "nec_pct": result.nec_frac / units.PERCENT_TO_FRAC,
         "engine_on_pct": result.engine_on_frac / units.PERCENT_TO_FRAC,
         "engine_starts": result.engine_starts,
+        "gear_shifts": result.gear_shifts,
         "regen_recovered_pct": result.regen_recovered_frac / units.PERCENT_TO_FRAC,
         "unmet_wh": result.unmet.energy_j / units.WH_TO_J,
         "infeasible_steps": result.infeasible_steps,
@@ -175,9 +176,11 @@ def evaluate_vehicle(
     scheme: str = "midpoint",
     min_engine_on_s: float | None = None,
     min_engine_off_s: float | None = None,
+    min_gear_s: float | None = None,
 ) -> list[CycleResult]:
-    """Evaluate the vehicle of `spec_path` over each named cycle. The strategy and its
-    minimum engine on/off-times [s]: as given, else the file's ``energy_management``."""
+    """Evaluate the vehicle of `spec_path` over each named cycle. The strategy, its
+    minimum engine on/off-times and minimum time in gear [s]: as given, else the file's
+    ``energy_management``."""
     from hevsize.evaluator import evaluate
     from hevsize.evaluator.strategies import configured
     from hevsize.spec.vehicle import load_vehicle_spec
@@ -185,7 +188,7 @@ def evaluate_vehicle(
     spec = load_vehicle_spec(spec_path)
     vehicle = spec.build(str(spec_path))
     params = configured(
-        *spec.energy_management.overridden(strategy, min_engine_on_s, min_engine_off_s)
+        *spec.energy_management.overridden(strategy, min_engine_on_s, min_engine_off_s, min_gear_s)
     )
     loaded = [cycles.load_cycle(name) for name in cycle_names]
     named: dict[str, list[str]] = {}

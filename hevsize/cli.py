@@ -103,13 +103,26 @@ def _reporting_errors() -> Iterator[None]:
                 stderr.print(f"warning: {warning.message}", markup=False)
 
 
-def _check_engine_times(on_s: float | None, off_s: float | None) -> None:
-    """The options' minimum engine times within the bounds a vehicle file has for them."""
+#: The ``--min-gear`` option of ``evaluate`` and ``design``.
+MinGearOption = Annotated[
+    float | None,
+    typer.Option(
+        "--min-gear",
+        min=0.0,
+        help="ECMS: minimum time in gear after a shift \\[s] (default: the file's, else 0).",
+    ),
+]
+
+
+def _check_engine_times(on_s: float | None, off_s: float | None, gear_s: float | None) -> None:
+    """The options' minimum engine times and time in gear within the bounds a vehicle file
+    has for them."""
     from hevsize.spec.vehicle import EnergyManagementSpec
 
     for option, value, field in (
         ("--min-engine-on", on_s, "min_engine_on_s"),
         ("--min-engine-off", off_s, "min_engine_off_s"),
+        ("--min-gear", gear_s, "min_gear_s"),
     ):
         info = EnergyManagementSpec.model_fields[field]
         limit = next(float(m.lt) for m in info.metadata if hasattr(m, "lt"))  # the `lt=` bound
@@ -404,12 +417,13 @@ def evaluate_command(
             help="Minimum engine off-time \\[s] (default: the file's, else ECMS 0, rules 3).",
         ),
     ] = None,
+    min_gear: MinGearOption = None,
 ) -> None:
     """Evaluate a fully specified vehicle over drive cycles (fuel, SOC, energy audit)."""
     from hevsize import api
 
     with _reporting_errors():
-        _check_engine_times(min_engine_on, min_engine_off)
+        _check_engine_times(min_engine_on, min_engine_off, min_gear)
         if output is not None:
             from hevsize.outputs import check_output_dir
 
@@ -421,6 +435,7 @@ def evaluate_command(
             scheme=scheme.value,
             min_engine_on_s=min_engine_on,
             min_engine_off_s=min_engine_off,
+            min_gear_s=min_gear,
         )
         rows = [api.cycle_result_row(r) for r in results]
         why = [api.engine_on_reason_row(r) for r in results]
@@ -536,6 +551,7 @@ def design_command(
             "--min-engine-off", min=0.0, help="Minimum engine off-time \\[s] (default: the file's)."
         ),
     ] = None,
+    min_gear: MinGearOption = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
     force: Annotated[
         bool, typer.Option("--force", help="Replace a foreign OUTPUT folder.")
@@ -564,7 +580,7 @@ def design_command(
             disable=not stderr.is_terminal,
         ) as bar,
     ):
-        _check_engine_times(min_engine_on, min_engine_off)
+        _check_engine_times(min_engine_on, min_engine_off, min_gear)
         task = bar.add_task("starting", total=None)
         run = run_design(
             targets,
@@ -573,6 +589,7 @@ def design_command(
             strategy=None if strategy is None else strategy.evaluator_name,
             min_engine_on_s=min_engine_on,
             min_engine_off_s=min_engine_off,
+            min_gear_s=min_gear,
             plots=plots,
             force=force,
             progress=lambda message: bar.update(task, description=message),

@@ -101,6 +101,7 @@ def run_design(
     strategy: str | None = None,
     min_engine_on_s: float | None = None,
     min_engine_off_s: float | None = None,
+    min_gear_s: float | None = None,
     plots: bool = True,
     force: bool = False,
     refine: bool = True,
@@ -109,7 +110,8 @@ def run_design(
     """Run the design pipeline on `targets_path` (see the module docstring).
 
     `strategy` names the energy management of every cycle run, sizing included, and
-    `min_engine_on_s` / `min_engine_off_s` its minimum engine times [s]; None takes the
+    `min_engine_on_s` / `min_engine_off_s` its minimum engine times and `min_gear_s` its
+    minimum time in gear (ECMS) [s]; None takes the
     targets file's (``design.strategy``, ``design.min_engine_on_s``, ...) or the vehicle
     file's (``energy_management``), else ECMS with the strategy's own times.
     """
@@ -126,6 +128,7 @@ def run_design(
         "strategy": strategy,
         "min_engine_on_s": min_engine_on_s,
         "min_engine_off_s": min_engine_off_s,
+        "min_gear_s": min_gear_s,
     }
     chosen: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
     if is_vehicle_file(targets_path):
@@ -133,7 +136,9 @@ def run_design(
         vehicle = spec.build(str(targets_path))
         name = vehicle.name
         management = configured(
-            *spec.energy_management.overridden(strategy, min_engine_on_s, min_engine_off_s)
+            *spec.energy_management.overridden(
+                strategy, min_engine_on_s, min_engine_off_s, min_gear_s
+            )
         )
     else:
         name, targets = load_design_targets(targets_path)

@@ -49,6 +49,18 @@ class AxisBlock:
     #: Optional kernel returning only the `COST_FIELDS` (broadcastable to the grid), by the
     #: same expressions as `function` at every feasible candidate.
     cost: CostFunction | None = None
+    #: Which control axis holds gear numbers (None: the block's candidates have no gear,
+    #: e.g. EV with the gearbox in neutral, series, a vehicle without a gearbox).
+    gear_axis: int | None = None
+
+    def candidate_gears(self) -> IntArray:
+        """The gear of each candidate (0 without one), shape ``(candidates,)``."""
+        if self.gear_axis is None:
+            return np.zeros(self.n_candidates, dtype=np.intp)
+        shape = [1] * len(self.axes)
+        shape[self.gear_axis] = self.sizes[self.gear_axis]
+        gears = np.asarray(self.axes[self.gear_axis], dtype=np.intp).reshape(shape)
+        return np.broadcast_to(gears, self.sizes).reshape(-1)
 
     @property
     def sizes(self) -> tuple[int, ...]:
@@ -155,6 +167,13 @@ class BlockCandidates:
         in order)."""
         full = concat_points([p.column() for p in points]) if points[1:] else points[0].column()
         return cls(pt, s, (), {n: np.asarray(full[n]) for n in COST_FIELDS}, full)
+
+    def candidate_gears(self) -> IntArray:
+        """The gear of each candidate (0 without one), shape ``(candidates,)``; all 0 for
+        a group of precomputed candidates (`single`: braking, whose gear is its own)."""
+        if not self.blocks:
+            return np.zeros(self.cost["feasible"].shape[1], dtype=np.intp)
+        return np.concatenate([b.candidate_gears() for b in self.blocks])
 
     def with_feasible(self, feasible: np.ndarray) -> BlockCandidates:
         """The same candidates with another feasibility mask."""

@@ -107,7 +107,7 @@ def _p2_ev(shares: tuple[float, ...], gears: np.ndarray) -> list[AxisBlock]:
     """EV candidates with a P2: share 0 in neutral, each positive share in every gear."""
     positive = np.asarray([x for x in shares if x > 0.0])
     blocks = [AxisBlock(_ev_in(0), (np.zeros(1),))] if 0.0 in shares else []
-    return [*blocks, AxisBlock(ev_block, (positive, gears), ev_cost_fields)]
+    return [*blocks, AxisBlock(ev_block, (positive, gears), ev_cost_fields, gear_axis=1)]
 
 
 def _ev_in(gear: int) -> BlockFunction:
@@ -150,7 +150,7 @@ def traction_blocks(pt: Powertrain, grid: CandidateGrid) -> list[AxisBlock]:
     gears = pt.gearbox.gear_numbers if veh.gearbox is not None else np.zeros(1, np.intp)
     both = (0.0, 0.5, 1.0) if arch is Architecture.bev else grid.front_share_frac
     if arch is Architecture.conventional:
-        return [AxisBlock(_conventional, (gears,), _conventional_cost)]
+        return [AxisBlock(_conventional, (gears,), _conventional_cost, gear_axis=0)]
     points = np.arange(pt.series_operating_points[0].size)
     if arch in (Architecture.bev, Architecture.series):
         shares = (
@@ -164,17 +164,18 @@ def traction_blocks(pt: Powertrain, grid: CandidateGrid) -> list[AxisBlock]:
         share = np.asarray((*grid.front_share_frac[1:], *grid.through_road_front_share_frac))
         return [
             AxisBlock(_ev_in(0), (np.zeros(1),)),
-            AxisBlock(_engine_only, (share, gears), engine_only_cost_fields),
+            AxisBlock(_engine_only, (share, gears), engine_only_cost_fields, gear_axis=1),
         ]
     shares = grid.front_share_frac if arch is Architecture.p2_p4 else (1.0,)
     coupled = np.asarray(shares[1:] if shares[0] == 0.0 else shares, dtype=float)
     blocks = [
         *_p2_ev(shares, gears),
-        AxisBlock(_engine_only, (coupled, gears), engine_only_cost_fields),
+        AxisBlock(_engine_only, (coupled, gears), engine_only_cost_fields, gear_axis=1),
         AxisBlock(
             _parallel,
             (coupled, gears, np.asarray(grid.engine_torque_frac)),
             parallel_cost_fields if veh.p2_motor is not None else None,
+            gear_axis=1,
         ),
     ]
     if arch is Architecture.p2_p4:

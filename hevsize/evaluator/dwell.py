@@ -1,4 +1,5 @@
-"""Minimum engine on- and off-times for ECMS (engine start/stop hysteresis).
+"""Minimum engine on- and off-times for ECMS (engine start/stop hysteresis), and a
+minimum time in gear (`GearHold`, shift hysteresis).
 
 Instantaneous ECMS is memoryless: with nothing to pay for a start it switches the engine
 on and off from one second to the next wherever the equivalent costs of an engine point
@@ -112,6 +113,8 @@ class EngineHold:
     off_ok
         Per step, some engine-off candidate meets the demand
         (`hevsize.evaluator.reasons.ev_available`; the adaptive loop's off-timer).
+    min_gear_s
+        Minimum time in gear [s] (`GearHold`, applied after the engine hold); 0: none.
     """
 
     def __init__(
@@ -121,9 +124,12 @@ class EngineHold:
         min_on_s: float,
         min_off_s: float,
         off_ok: BoolArray,
+        min_gear_s: float = 0.0,
     ) -> None:
         self.sets, self.start_time_s = sets, start_time_s
         self.min_on_s, self.min_off_s, self.off_ok = min_on_s, min_off_s, off_ok
+        #: The gear hold applied after the engine's, or None.
+        self.gears = GearHold(sets, start_time_s, min_gear_s) if min_gear_s > 0.0 else None
         #: Per set, the engine state of every candidate, ``(k, C)``.
         self.engine = [np.array(np.asarray(c.points["engine_on"]), dtype=bool) for c in sets]
         #: Per step: some feasible candidate runs the engine (the hold is possible).
@@ -134,8 +140,19 @@ class EngineHold:
     def apply(
         self, choices: list[IntArray], s_per_step: FloatArray
     ) -> tuple[list[IntArray], IntArray]:
-        """The choices with the engine held on (`hold_engine`), and per step the
-        `EngineOnReason` of a hold (``min_on_time``, ``min_off_time``; 0 elsewhere)."""
+        """The choices with the engine held on (`hold_engine`), then the gear
+        (`GearHold`), and per step the `EngineOnReason` of an engine hold
+        (``min_on_time``, ``min_off_time``; 0 elsewhere)."""
+        if self.min_on_s <= 0.0 and self.min_off_s <= 0.0:
+            out, why = choices, np.zeros(self.start_time_s.size, dtype=np.intp)
+        else:
+            out, why = self._engine(choices, s_per_step)
+        return (out if self.gears is None else self.gears.apply(out, s_per_step)), why
+
+    def _engine(
+        self, choices: list[IntArray], s_per_step: FloatArray
+    ) -> tuple[list[IntArray], IntArray]:
+        """`apply`'s engine hold."""
         on = np.zeros(self.start_time_s.size, dtype=bool)
         for c, engine, k in zip(self.sets, self.engine, choices, strict=True):
             on[c.index] = engine[np.arange(k.size), k]
@@ -158,3 +175,83 @@ def _least_cost_on(c: CandidateSet, engine: BoolArray, rows: IntArray, s: FloatA
     cost = c.fuel_power_w[rows] + s[:, np.newaxis] * c.battery.chemical_power_w[rows]
     cost += c.penalty_w[rows]
     return np.asarray(np.argmin(np.where(engine, cost, np.inf), axis=1))
+
+
+class GearHold:
+    """A minimum time in gear on ECMS choices: after a shift, the gear is kept for
+    ``min_gear_s`` where a candidate in it serves the step as well.
+
+    Instantaneous ECMS picks each step's gear afresh, so it shifts wherever the costs of
+    two gears cross, and back a second later. A gearbox controller holds a gear for a
+    minimum time after a shift (shift hysteresis); UN GTR No. 15, Annex 2, paragraph 4(a)
+    makes the same rule for the WLTP gear-shift calculation of manual gearboxes: a gear is
+    used for at least 2 s. Rule, over each run of consecutive traction steps (a braking or
+    standstill step ends the run: those have their own gear, or none):
+
+    - a step whose choice is in another gear than the one in force, both gears engaged
+      (> 0), less than ``min_gear_s`` after that gear was engaged, takes instead the
+      least-cost candidate in the gear in force with the chosen candidate's engine state,
+      where one has no more deficit and infeasibility penalty than the choice (so the hold
+      never leaves demand unmet, nor undoes an `EngineHold`);
+    - otherwise the choice stands, and a change of gear starts a new minimum time (a change
+      from or to neutral, e.g. EV with the gearbox in neutral, is not timed).
+
+    Parameters
+    ----------
+    sets
+        The candidate groups the choices index (`hevsize.evaluator.candidates`).
+    start_time_s
+        Start time of every step of the cycle [s].
+    min_gear_s
+        Minimum time in gear [s] (> 0).
+    """
+
+    def __init__(self, sets: list[CandidateSet], start_time_s: FloatArray, min_gear_s: float):
+        self.min_gear_s = min_gear_s
+        gears = [c.points.candidate_gears() for c in sets]
+        #: The one group whose candidates have gears (traction), or None.
+        self.group = next((i for i, g in enumerate(gears) if np.any(g > 0)), None)
+        if self.group is None:
+            return
+        c = sets[self.group]
+        self.set, self.gear_of = c, gears[self.group]
+        self.engine = np.asarray(c.points["engine_on"], dtype=bool)
+        self.start_s = start_time_s[c.index]
+        #: Per row: the step before it is a traction step too (the run goes on).
+        self.follows = np.concatenate(([False], np.diff(c.index) == 1))
+
+    def apply(self, choices: list[IntArray], s_per_step: FloatArray) -> list[IntArray]:
+        """The choices with the gear held (the traction group re-chosen where held)."""
+        if self.group is None:
+            return choices
+        c, k = self.set, choices[self.group].copy()
+        s = s_per_step[c.index]
+        state = (0, 0.0)
+        for j in range(k.size):
+            k[j], state = self.step(j, int(k[j]), state, float(s[j]))
+        out = list(choices)
+        out[self.group] = k
+        return out
+
+    def step(
+        self, j: int, pick: int, state: tuple[int, float], s: float
+    ) -> tuple[int, tuple[int, float]]:
+        """One traction row `j` of the rule: the candidate to take instead of `pick` (or
+        `pick`) at equivalence factor `s`, and the new ``(gear in force, time it was
+        engaged)`` from `state`. (A causal loop, `recurrence.adaptive_ecms_loop`, calls it
+        row by row too.)"""
+        gear = int(self.gear_of[pick])
+        in_force, since = state
+        start = float(self.start_s[j])
+        if not self.follows[j]:
+            return pick, (gear, start)
+        if gear == in_force:
+            return pick, state
+        if in_force > 0 and gear > 0 and start - since < self.min_gear_s:
+            c, engine, penalty = self.set, self.engine, self.set.penalty_w
+            ok = (self.gear_of == in_force) & (engine[j] == engine[j, pick])
+            ok &= penalty[j] <= penalty[j, pick] * (1.0 + 1e-12) + 1e-6
+            if np.any(ok):
+                cost = c.fuel_power_w[j] + s * c.battery.chemical_power_w[j] + penalty[j]
+                return int(np.argmin(np.where(ok, cost, np.inf))), state
+        return pick, (gear, start)

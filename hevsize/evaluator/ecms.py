@@ -63,6 +63,10 @@ class EcmsParams:
         any step: the near-optimal benchmark, and the run the zero-NEC fuel correction is
         validated on. The rule-based strategy's 5 s and 3 s give drivability-constrained
         figures (measured: 0.2-3.2 % more fuel, 19-71 % fewer starts; docs/evaluator.md).
+    min_gear_s
+        Minimum time in gear after a shift [s], default 0 (`dwell.GearHold`).
+        0 picks each step's gear afresh (the instantaneous optimum); UN GTR No. 15,
+        Annex 2, 4(a) uses 2 s for manual gearboxes (measured effect: docs/evaluator.md).
     grid
         The sampled continuous choices (`CandidateGrid`).
     """
@@ -77,6 +81,7 @@ class EcmsParams:
     window_guard_gain_p: float = 40.0
     min_engine_on_s: float = 0.0
     min_engine_off_s: float = 0.0
+    min_gear_s: float = 0.0
     grid: CandidateGrid = field(default_factory=CandidateGrid)
 
     def __post_init__(self) -> None:
@@ -87,6 +92,8 @@ class EcmsParams:
             raise ValueError("nec_tolerance_frac must lie in (0, 1)")
         if not (self.min_engine_on_s >= 0.0 and self.min_engine_off_s >= 0.0):
             raise ValueError("min_engine_on_s and min_engine_off_s must be >= 0")
+        if not self.min_gear_s >= 0.0:
+            raise ValueError("min_gear_s must be >= 0")
 
     @property
     def holds_engine(self) -> bool:

@@ -129,7 +129,8 @@ def adaptive_ecms_loop(
     of a start the step's least-cost engine-on candidate is taken (where one is feasible),
     within the off-time of a stop the least-cost engine-off one (where an engine-off point
     meets the demand, `EngineHold.off_ok`). Also returns, per step, the `EngineOnReason` of an
-    engine held on (``min_on_time``; 0 elsewhere).
+    engine held on (``min_on_time``; 0 elsewhere). Its gear hold (`EngineHold.gears`) acts
+    in the loop too, after the engine's timers (it keeps the engine state they leave).
     """
     where_set = np.empty(n_steps, dtype=np.intp)
     where_row = np.empty(n_steps, dtype=np.intp)
@@ -140,6 +141,8 @@ def adaptive_ecms_loop(
     held = np.zeros(n_steps, dtype=np.intp)
     soc, integral = soc0, 0.0
     on, timer = False, math.inf
+    gears = None if hold is None else hold.gears
+    in_gear = (0, 0.0)  # the gear hold's state (`GearHold.step`)
     for t in range(n_steps):
         c, row = sets[where_set[t]], where_row[t]
         error = soc_target - soc
@@ -156,6 +159,8 @@ def adaptive_ecms_loop(
                 pick = int(np.argmin(np.where(engine, np.inf, cost)))
             timer = dt if bool(engine[pick]) != on else timer + dt
             on = bool(engine[pick])
+            if gears is not None and where_set[t] == gears.group:
+                pick, in_gear = gears.step(int(row), pick, in_gear, s)
         choices[where_set[t]][row] = pick
         soc -= float(c.battery.charge_rate_a[row, pick]) * dt / capacity_c
         integral += error * dt

@@ -193,6 +193,14 @@ class CycleResult:
         return self.fuel_l_per_100km * (self.fuel_soc_corrected_kg / self.fuel_mass_kg)
 
     @property
+    def gear_shifts(self) -> int:
+        """Number of changes from one engaged gear to another (gear > 0 before and after;
+        to and from neutral, e.g. at rest or in EV with the gearbox in neutral, not
+        counted)."""
+        gear = np.asarray(self.steps["gear"])
+        return int(np.sum((gear[1:] != gear[:-1]) & (gear[1:] > 0) & (gear[:-1] > 0)))
+
+    @property
     def modes(self) -> list[str]:
         """Mode name of each step."""
         return [Mode(int(m)).name for m in self.steps["mode"]]

@@ -129,6 +129,8 @@ def evaluate(
             "min_engine_off_s": params.min_engine_off_s,
         }
         diagnostics = {**diagnostics, **hold}
+    if isinstance(params, EcmsParams) and params.min_gear_s > 0.0:
+        diagnostics = {**diagnostics, "min_gear_s": params.min_gear_s}
     return assemble(
         pt,
         steps,

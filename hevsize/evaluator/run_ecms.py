@@ -17,7 +17,7 @@ from hevsize.evaluator.assemble import (
 )
 from hevsize.evaluator.battery_path import BatteryTrace, limited_powers
 from hevsize.evaluator.candidates import CandidateSet, candidate_sets
-from hevsize.evaluator.dwell import EngineHold
+from hevsize.evaluator.dwell import EngineHold, GearHold
 from hevsize.evaluator.ecms import (
     ChoiceCache,
     EcmsParams,
@@ -87,13 +87,20 @@ def run_ecms(
         # Nothing to trade: least fuel (conventional) or least battery energy (BEV).
         s = np.full(n, 1.0)
         k = choose(sets, s)
+        if params.min_gear_s > 0.0:
+            k = GearHold(sets, steps.time_s - steps.dt_s, params.min_gear_s).apply(k, s)
         return EcmsOutcome(chosen_points(sets, k, n), float("nan"), {}, candidate_rescale(sets, k))
     ev_ok = ev_available(sets, n)
     hold = (
         EngineHold(
-            sets, steps.time_s - steps.dt_s, params.min_engine_on_s, params.min_engine_off_s, ev_ok
+            sets,
+            steps.time_s - steps.dt_s,
+            params.min_engine_on_s,
+            params.min_engine_off_s,
+            ev_ok,
+            params.min_gear_s,
         )
-        if params.holds_engine
+        if params.holds_engine or params.min_gear_s > 0.0
         else None
     )
     outcome = _hybrid(

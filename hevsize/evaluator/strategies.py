@@ -41,17 +41,27 @@ def strategy_params(strategy: str | StrategyParams) -> tuple[str, StrategyParams
 
 
 def configured(
-    name: str, min_engine_on_s: float | None = None, min_engine_off_s: float | None = None
+    name: str,
+    min_engine_on_s: float | None = None,
+    min_engine_off_s: float | None = None,
+    min_gear_s: float | None = None,
 ) -> str | StrategyParams:
-    """A strategy by name with the minimum engine on- and off-times given (None keeps the
-    strategy's own default); the bare name when neither is given.
+    """A strategy by name with the minimum engine on- and off-times and the minimum time
+    in gear given (None keeps the strategy's own default); the bare name when none is.
 
     Raises
     ------
     InputError
-        Unknown name (`strategy_params`).
+        Unknown name (`strategy_params`); a minimum time in gear for the rule-based
+        strategy (its gear is each option's best at the step; ECMS only).
     """
     _, params = strategy_params(name)
-    hold = {"min_engine_on_s": min_engine_on_s, "min_engine_off_s": min_engine_off_s}
+    hold = {
+        "min_engine_on_s": min_engine_on_s,
+        "min_engine_off_s": min_engine_off_s,
+        "min_gear_s": min_gear_s,
+    }
     given: dict[str, Any] = {k: v for k, v in hold.items() if v is not None}
+    if isinstance(params, RuleBasedParams) and given.pop("min_gear_s", 0.0):
+        raise InputError(located(None, "min_gear_s", "a minimum time in gear applies to ECMS only"))
     return replace(params, **given) if given else name

@@ -497,13 +497,15 @@ def _wh_per_km(energy_j: float, distance_m: float) -> float:
 
 
 def strategy_label(result: CycleResult) -> str:
-    """The strategy of a run with the minimum engine on/off-times it held, if any
-    (``"ecms, engine on >= 5 s, off >= 3 s"``)."""
+    """The strategy of a run with the minimum engine on/off-times and time in gear it
+    held, if any (``"ecms, engine on >= 5 s, off >= 3 s, gear >= 2 s"``)."""
     on = float(result.diagnostics.get("min_engine_on_s", 0.0))
     off = float(result.diagnostics.get("min_engine_off_s", 0.0))
-    if not (on or off):
-        return result.strategy
-    return f"{result.strategy}, engine on >= {on:g} s, off >= {off:g} s"
+    gear = float(result.diagnostics.get("min_gear_s", 0.0))
+    label = result.strategy
+    if on or off:
+        label += f", engine on >= {on:g} s, off >= {off:g} s"
+    return label + (f", gear >= {gear:g} s" if gear else "")
 
 
 def _cycle_row(name: str, result: CycleResult, metrics: CycleMetrics | None) -> dict[str, Any]:

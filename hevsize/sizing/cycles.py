@@ -39,8 +39,11 @@ _CACHE: dict[tuple[int, str, str, Strategy], CycleResult] = {}
 
 def energy_management(options: DesignOptions) -> Strategy:
     """The strategy a design's cycles are evaluated with: `DesignOptions.strategy` with its
-    minimum engine on- and off-times (`hevsize.evaluator.strategies.configured`)."""
-    return configured(options.strategy, options.min_engine_on_s, options.min_engine_off_s)
+    minimum engine on- and off-times and time in gear
+    (`hevsize.evaluator.strategies.configured`)."""
+    return configured(
+        options.strategy, options.min_engine_on_s, options.min_engine_off_s, options.min_gear_s
+    )
 
 
 @cache

@@ -166,6 +166,8 @@ class DesignOptions:
     min_engine_on_s, min_engine_off_s
         Minimum engine on- and off-times of that strategy [s] (None: its own).
         ECMS's are 0 and 0, the rule-based strategy's 5 and 3 (`hevsize.evaluator.dwell`).
+    min_gear_s
+        Minimum time in gear after a shift [s], ECMS only (None: 0, none).
     refine_max_passes
         Passes of the refinement over the component sizes.
     """
@@ -202,6 +204,7 @@ class DesignOptions:
     strategy: str = "ecms"
     min_engine_on_s: float | None = None
     min_engine_off_s: float | None = None
+    min_gear_s: float | None = None
     refine_max_passes: int = 3
 
     def margin_frac(self, target: str) -> float:

@@ -263,7 +263,8 @@ class SpecificMassSpec(StrictModel):
 
 class DesignSpec(EnergyManagementSpec):
     """Design options with defaults (docs/sizing.md, 'Options'); the energy management
-    (``strategy``, ``min_engine_on_s``, ``min_engine_off_s``) as in a vehicle file."""
+    (``strategy``, ``min_engine_on_s``, ``min_engine_off_s``, ``min_gear_s``) as in a
+    vehicle file."""
 
     electric_power_pct: float | None = Field(default=None, ge=0, le=100)
     rear_machine_pct: float | None = Field(default=None, ge=0, le=100)
@@ -472,6 +473,7 @@ class TargetsFile(StrictModel):
             strategy=d.strategy,
             min_engine_on_s=d.min_engine_on_s,
             min_engine_off_s=d.min_engine_off_s,
+            min_gear_s=d.min_gear_s,
         )
 
 

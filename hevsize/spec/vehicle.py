@@ -258,7 +258,7 @@ class AuxSpec(StrictModel):
 
 class EnergyManagementSpec(StrictModel):
     """Energy management of the vehicle's cycle runs (``hevsize evaluate``, ``design``;
-    their ``--strategy`` and ``--min-engine-on/off`` options override it)."""
+    their ``--strategy``, ``--min-engine-on/off`` and ``--min-gear`` options override it)."""
 
     strategy: Literal["ecms", "rule_based"] = "ecms"
     min_engine_on_s: float | None = Field(
@@ -273,15 +273,27 @@ class EnergyManagementSpec(StrictModel):
         lt=600,
         description="Minimum engine off-time [s]; default: the strategy's (ECMS 0, rules 3).",
     )
+    min_gear_s: float | None = Field(
+        default=None,
+        ge=0,
+        lt=60,
+        description="Minimum time in gear after a shift [s], ECMS only; default 0 (none).",
+    )
 
     def overridden(
-        self, strategy: str | None, min_engine_on_s: float | None, min_engine_off_s: float | None
-    ) -> tuple[str, float | None, float | None]:
-        """Strategy name and minimum engine times [s] with the command line's values where
-        given (None: this file's), for `hevsize.evaluator.strategies.configured`."""
+        self,
+        strategy: str | None,
+        min_engine_on_s: float | None,
+        min_engine_off_s: float | None,
+        min_gear_s: float | None = None,
+    ) -> tuple[str, float | None, float | None, float | None]:
+        """Strategy name, minimum engine times and minimum time in gear [s] with the
+        command line's values where given (None: this file's), for
+        `hevsize.evaluator.strategies.configured`."""
         on = self.min_engine_on_s if min_engine_on_s is None else min_engine_on_s
         off = self.min_engine_off_s if min_engine_off_s is None else min_engine_off_s
-        return strategy or self.strategy, on, off
+        gear = self.min_gear_s if min_gear_s is None else min_gear_s
+        return strategy or self.strategy, on, off, gear
 
 
 class VehicleFile(StrictModel):
