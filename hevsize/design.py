@@ -131,6 +131,8 @@ def run_design(
         "min_gear_s": min_gear_s,
     }
     chosen: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
+    if strategy == "rule_based" and min_gear_s is None:
+        chosen["min_gear_s"] = None  # the file's time in gear belongs to its ECMS
     if is_vehicle_file(targets_path):
         spec = load_vehicle_spec(targets_path)
         vehicle = spec.build(str(targets_path))

@@ -82,6 +82,125 @@ def test_the_rule_on_a_hand_made_sequence() -> None:
     assert (choice + 1).tolist() == [2, 2, 2, 3, 3, 3, 3, 3]
 
 
+def _plain(
+    gears: list[int],
+    engine: list[bool],
+    fuel: np.ndarray,
+    index: np.ndarray,
+    battery: np.ndarray | None = None,
+) -> SimpleNamespace:
+    """A group of candidates with the given gears and engine states (no penalties)."""
+    zero = np.zeros_like(fuel)
+    return SimpleNamespace(
+        points=_Points(np.array(gears), np.tile(engine, (fuel.shape[0], 1))),
+        index=index,
+        fuel_power_w=fuel,
+        penalty_w=zero,
+        battery=SimpleNamespace(chemical_power_w=zero if battery is None else battery),
+    )
+
+
+def _held_gears(
+    group: SimpleNamespace, free: list[int], n_steps: int, min_s: float, s: float = 0.0
+) -> list[int]:
+    hold = GearHold([group], np.arange(float(n_steps)), min_s)  # type: ignore[list-item]
+    choice = hold.apply([np.array(free)], np.full(n_steps, s))[0]
+    return [int(group.points.gears[k]) for k in choice]
+
+
+def test_a_break_restarts_the_timer_and_a_held_step_does_not() -> None:
+    # Candidates: 1st, 2nd, 3rd, engine on. Free gears 2 3 3 | 3 2 2 with a braking step
+    # at t = 3 between rows 2 and 3 (index 2 -> 4), 5 s in gear: rows 1-2 held in 2nd;
+    # row 3 opens a new run in 3rd (a 1 s break, shorter than the hold, still ends the
+    # run); rows 4-5 held in 3rd.
+    fuel = np.full((6, 3), 50.0)
+    free = [1, 2, 2, 2, 1, 1]
+    fuel[np.arange(6), free] = 10.0
+    group = _plain([1, 2, 3], [True] * 3, fuel, np.array([0, 1, 2, 4, 5, 6]))
+    assert _held_gears(group, free, 7, 5.0) == [2, 2, 2, 3, 3, 3]
+    # Contiguous, 3 s in gear, free 2 3 3 3 3: held at 1 and 2, the shift at 3 (3 s after
+    # 2nd was engaged: the held steps do not restart the time) stands.
+    fuel = np.full((5, 3), 50.0)
+    free = [1, 2, 2, 2, 2]
+    fuel[np.arange(5), free] = 10.0
+    group = _plain([1, 2, 3], [True] * 3, fuel, np.arange(5))
+    assert _held_gears(group, free, 5, 3.0) == [2, 2, 2, 3, 3]
+
+
+def test_neutral_is_not_timed_and_the_held_cost_is_the_equivalent_one() -> None:
+    # Candidates: neutral (EV, engine off), 2nd and 3rd (engine off too). Free 3rd, neutral,
+    # 2nd within 5 s: a change to or from neutral is not held.
+    fuel = np.full((3, 3), 50.0)
+    free = [2, 0, 1]
+    fuel[np.arange(3), free] = 10.0
+    group = _plain([0, 2, 3], [False] * 3, fuel, np.arange(3))
+    assert _held_gears(group, free, 3, 5.0) == [3, 0, 2]
+    # Two 2nd-gear candidates: A (10 W of fuel, 100 W of battery) and B (12 W, none);
+    # free 2nd (A) then 3rd. Held at row 1, the pick is B at s = 1 (112 > 12 W), A at s = 0.
+    fuel = np.array([[10.0, 12.0, 50.0], [10.0, 12.0, 5.0]])
+    battery = np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0]])
+    group = _plain([2, 2, 3], [True] * 3, fuel, np.arange(2), battery)
+    hold = GearHold([group], np.arange(2.0), 2.0)  # type: ignore[list-item]
+    assert hold.apply([np.array([0, 2])], np.ones(2))[0].tolist() == [0, 1]
+    assert hold.apply([np.array([0, 2])], np.zeros(2))[0].tolist() == [0, 0]
+
+
+def _quick_shifts_with_the_gear_free(
+    gears: np.ndarray,
+    engine: np.ndarray,
+    penalty: np.ndarray,
+    index: np.ndarray,
+    start: np.ndarray,
+    choice: np.ndarray,
+    min_s: float,
+) -> list[int]:
+    """Rows of a traction group whose choice changes gear within `min_s` of the last change
+    in its run although a candidate in the gear in force had the same engine state and no
+    more penalty (what the hold must not leave)."""
+    bad, in_force, since = [], 0, 0.0
+    for j in range(index.size):
+        gear = gears[choice[j]]
+        if j == 0 or index[j] != index[j - 1] + 1:
+            in_force, since = gear, start[j]
+            continue
+        if gear == in_force:
+            continue
+        if in_force > 0 and gear > 0 and start[j] - since < min_s:
+            alternative = (gears == in_force) & (engine[j] == engine[j, choice[j]])
+            alternative &= penalty[j] <= penalty[j, choice[j]] * (1 + 1e-12) + 1e-6
+            if np.any(alternative):
+                bad.append(j)
+        in_force, since = gear, start[j]
+    return bad
+
+
+@pytest.mark.parametrize("arch", ["p2", "mild48", "p2_p4"])
+def test_held_hybrid_choices_leave_no_quick_shift_the_gear_in_force_could_serve(arch: str) -> None:
+    # The hold on real candidate sets (US06, ECMS at s = 2.5), checked by an independent
+    # pass over its result; the free choice does have such shifts.
+    from hevsize.evaluator.ecms import choose
+
+    veh = vehicle(arch)
+    pt = Powertrain(veh)
+    steps = cycle_steps(veh, load_cycle("us06"), "midpoint")
+    sets = candidate_sets(pt, steps, CandidateGrid(), veh.cs_soc_frac or 0.5)
+    s = np.full(steps.n_steps, 2.5)
+    free = choose(sets, s)
+    start = steps.time_s - steps.dt_s
+    held = GearHold(sets, start, 2.0).apply(free, s)
+    c = sets[0]
+    args = (
+        c.points.candidate_gears(),
+        np.asarray(c.points["engine_on"]),
+        c.penalty_w,
+        c.index,
+        start[c.index],
+    )
+    assert _quick_shifts_with_the_gear_free(*args, free[0], 2.0)
+    assert _quick_shifts_with_the_gear_free(*args, held[0], 2.0) == []
+    assert all(np.array_equal(a, b) for a, b in zip(free[1:], held[1:], strict=True))
+
+
 def test_candidate_gears_are_the_gears_of_the_candidates() -> None:
     # `BlockCandidates.candidate_gears` against the gear field each candidate's block
     # gives when the candidate is evaluated (every architecture, a sample of US06 steps).
@@ -199,6 +318,13 @@ def test_the_command_line_and_the_vehicle_file_take_a_minimum_time_in_gear(
     assert bad.exit_code == 2
     rules = runner.invoke(app, [*args, "--min-gear", "2", "--strategy", "rule"])
     assert rules.exit_code == 2 and "ECMS only" in rules.stderr
+    # The file's time in gear belongs to its ECMS: --strategy rule drops it.
+    switched = runner.invoke(app, ["evaluate", str(own), "-c", "us06", "--strategy", "rule"])
+    assert switched.exit_code == 0, switched.output
+    own.write_text(text + "energy_management: {strategy: rule_based, min_gear_s: 2}\n")
+    refused = runner.invoke(app, ["evaluate", str(own)])
+    assert refused.exit_code == 2 and "energy_management" in refused.stderr
+    assert "ECMS only" in refused.stderr and len(refused.stderr.strip().splitlines()) == 1
     own.write_text(text + "energy_management: {min_gear_s: -2}\n")
     filed_bad = runner.invoke(app, ["evaluate", str(own)])
     assert filed_bad.exit_code == 2 and "energy_management.min_gear_s" in filed_bad.stderr

@@ -143,11 +143,16 @@ class EngineHold:
         """The choices with the engine held on (`hold_engine`), then the gear
         (`GearHold`), and per step the `EngineOnReason` of an engine hold
         (``min_on_time``, ``min_off_time``; 0 elsewhere)."""
-        if self.min_on_s <= 0.0 and self.min_off_s <= 0.0:
+        if not self.holds_engine:
             out, why = choices, np.zeros(self.start_time_s.size, dtype=np.intp)
         else:
             out, why = self._engine(choices, s_per_step)
         return (out if self.gears is None else self.gears.apply(out, s_per_step)), why
+
+    @property
+    def holds_engine(self) -> bool:
+        """Whether a minimum engine on- or off-time applies (not only a gear hold)."""
+        return self.min_on_s > 0.0 or self.min_off_s > 0.0
 
     def _engine(
         self, choices: list[IntArray], s_per_step: FloatArray

@@ -314,8 +314,9 @@ def solve_charge_sustaining(
     `ChoiceCache` (pass one to share it between searches on the same candidates).
 
     With the cache's `EngineHold` the monotony holds only roughly: a hold can add engine
-    time where a step's plain choice changes, so the held ΔQ(s) may rise by small steps
-    (up to ~40 % of the band measured, mild 48 V on HWFET). The bisection then still ends
+    time (or, a gear hold, keep a gear) where a step's plain choice changes, so the held
+    ΔQ(s) may rise by small steps (up to ~40 % of the band measured, mild 48 V on HWFET;
+    a gear hold alone up to ~10 %, P4 on UDDS). The bisection then still ends
     on a bracket of a sign change, not necessarily the only one; the caller's correction
     passes and J1711 check on the actual trace decide whether the run is sustained.
     """

@@ -530,12 +530,16 @@ def _braking_at_actual_limits(
 
 
 def candidate_rescale(
-    sets: list[CandidateSet], choices: list[IntArray], keep_engine: bool = False
+    sets: list[CandidateSet],
+    choices: list[IntArray],
+    keep_engine: bool = False,
+    keep_gear: bool = False,
 ) -> Repair:
     """`Repair` of a strategy's chosen candidates, re-evaluated by their blocks. With
-    `keep_engine` (minimum engine times, `hevsize.evaluator.dwell`), a step over the
-    charge limit takes a candidate with the chosen one's engine state where one is within
-    the limit, so the repair does not undo the hold."""
+    `keep_engine` (minimum engine times, `hevsize.evaluator.dwell`), a step beyond a
+    battery limit takes a candidate with the chosen one's engine state where one is within
+    the limit, so the repair does not undo the hold; with `keep_gear` (a minimum time in
+    gear, `dwell.GearHold`), then also the chosen one's gear where one is."""
 
     def rescaled(rows: IntArray, scale: FloatArray, picks: list[IntArray]) -> OperatingPoints:
         parts = []
@@ -599,6 +603,10 @@ def candidate_rescale(
             if keep_engine:
                 engine = np.asarray(c.points["engine_on"])[local]
                 same = ok & (engine == engine[np.arange(local.size), chosen[local], np.newaxis])
+                ok = np.where(np.any(same, axis=1)[:, np.newaxis], same, ok)
+            if keep_gear:
+                gears = c.points.candidate_gears()
+                same = ok & (gears == gears[chosen[local]][:, np.newaxis])
                 ok = np.where(np.any(same, axis=1)[:, np.newaxis], same, ok)
             # Over the charge limit: charge as close to it as allowed (the charge balance
             # the strategy chose changes least). Over the discharge limit (the bottom of

@@ -89,7 +89,8 @@ def run_ecms(
         k = choose(sets, s)
         if params.min_gear_s > 0.0:
             k = GearHold(sets, steps.time_s - steps.dt_s, params.min_gear_s).apply(k, s)
-        return EcmsOutcome(chosen_points(sets, k, n), float("nan"), {}, candidate_rescale(sets, k))
+        rescale = candidate_rescale(sets, k, keep_gear=params.min_gear_s > 0.0)
+        return EcmsOutcome(chosen_points(sets, k, n), float("nan"), {}, rescale)
     ev_ok = ev_available(sets, n)
     hold = (
         EngineHold(
@@ -109,6 +110,17 @@ def run_ecms(
     # Where the limits started the engine, no engine-off point could serve the step.
     started = outcome.limits_started
     return replace(outcome, ev_available=ev_ok if started is None else ev_ok & ~started)
+
+
+def _rescale(sets: list[CandidateSet], choices: list[IntArray], hold: EngineHold | None) -> Repair:
+    """`candidate_rescale` keeping what `hold` holds: the engine state (minimum engine
+    times), the gear (minimum time in gear)."""
+    return candidate_rescale(
+        sets,
+        choices,
+        keep_engine=hold is not None and hold.holds_engine,
+        keep_gear=hold is not None and hold.gears is not None,
+    )
 
 
 def _held(
@@ -150,7 +162,7 @@ def _hybrid(
             chosen_points(sets, choices, n),
             s0,
             {"adaptive": True},
-            candidate_rescale(sets, choices, hold is not None),
+            _rescale(sets, choices, hold),
             held=timed if hold is not None else None,
         )
     voc_ref_v = float(pt.vehicle.battery.voc_v(soc_target))
@@ -162,7 +174,7 @@ def _hybrid(
             chosen_points(sets, k, n),
             params.equivalence_factor,
             {},
-            candidate_rescale(sets, k, hold is not None),
+            _rescale(sets, k, hold),
             fuel_per_charge_j_per_c=marginal,
             held=why,
         )
@@ -177,7 +189,7 @@ def _hybrid(
         diagnostics["cd_end_time_s"] = float(steps.time_s[below[0]]) if below.size else None
         if not below.size:
             points = chosen_points(sets, depleting, n)
-            rescale = candidate_rescale(sets, depleting, hold is not None)
+            rescale = _rescale(sets, depleting, hold)
             return EcmsOutcome(points, params.cd_equivalence_factor, diagnostics, rescale, held=why)
         window = (np.arange(n) >= below[0]).astype(float)
     outcome = _charge_sustaining(
@@ -329,7 +341,7 @@ def _repaired(
     """`choices` within the battery limits (`limits.enforce_battery_limits`, as
     as `assemble` applies them to the points of the other strategies)."""
     tracer = battery_tracer(pt, steps, soc0, start_energy_j)
-    rescale = candidate_rescale(sets, choices, hold is not None)
+    rescale = _rescale(sets, choices, hold)
     chosen = chosen_points(sets, choices, steps.n_steps)
     points, passes = enforce_battery_limits(pt, steps, chosen, tracer, rescale)
     return _Repaired(choices, points, chosen, passes, tracer(points), rescale)

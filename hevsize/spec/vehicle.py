@@ -280,6 +280,14 @@ class EnergyManagementSpec(StrictModel):
         description="Minimum time in gear after a shift [s], ECMS only; default 0 (none).",
     )
 
+    @model_validator(mode="after")
+    def _gear_hold_is_ecms(self) -> Self:
+        if self.strategy == "rule_based" and self.min_gear_s:
+            raise ValueError(
+                "min_gear_s applies to ECMS only (the rules take each option's best gear)"
+            )
+        return self
+
     def overridden(
         self,
         strategy: str | None,
@@ -289,11 +297,15 @@ class EnergyManagementSpec(StrictModel):
     ) -> tuple[str, float | None, float | None, float | None]:
         """Strategy name, minimum engine times and minimum time in gear [s] with the
         command line's values where given (None: this file's), for
-        `hevsize.evaluator.strategies.configured`."""
+        `hevsize.evaluator.strategies.configured`. A strategy switched to the rule-based
+        one drops the file's time in gear (it belongs to the file's ECMS)."""
+        name = strategy or self.strategy
         on = self.min_engine_on_s if min_engine_on_s is None else min_engine_on_s
         off = self.min_engine_off_s if min_engine_off_s is None else min_engine_off_s
         gear = self.min_gear_s if min_gear_s is None else min_gear_s
-        return strategy or self.strategy, on, off, gear
+        if name == "rule_based" and min_gear_s is None:
+            gear = None
+        return name, on, off, gear
 
 
 class VehicleFile(StrictModel):
