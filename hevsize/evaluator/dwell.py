@@ -224,6 +224,10 @@ class GearHold:
         self.start_s = start_time_s[c.index]
         #: Per row: the step before it is a traction step too (the run goes on).
         self.follows = np.concatenate(([False], np.diff(c.index) == 1))
+        # (As Python lists for the per-row loop.)
+        self._gears: list[int] = self.gear_of.tolist()
+        self._start: list[float] = self.start_s.tolist()
+        self._follows: list[bool] = self.follows.tolist()
 
     def apply(self, choices: list[IntArray], s_per_step: FloatArray) -> list[IntArray]:
         """The choices with the gear held (the traction group re-chosen where held)."""
@@ -232,7 +236,10 @@ class GearHold:
         c, k = self.set, choices[self.group].copy()
         s = s_per_step[c.index]
         state = (0, 0.0)
-        for j in range(k.size):
+        gears, follows = self.gear_of[k].tolist(), self._follows
+        for j, gear in enumerate(gears):
+            if follows[j] and gear == state[0]:
+                continue  # the gear in force goes on (`step` would keep it)
             k[j], state = self.step(j, int(k[j]), state, float(s[j]))
         out = list(choices)
         out[self.group] = k
@@ -245,10 +252,10 @@ class GearHold:
         `pick`) at equivalence factor `s`, and the new ``(gear in force, time it was
         engaged)`` from `state`. (A causal loop, `recurrence.adaptive_ecms_loop`, calls it
         row by row too.)"""
-        gear = int(self.gear_of[pick])
+        gear = self._gears[pick]
         in_force, since = state
-        start = float(self.start_s[j])
-        if not self.follows[j]:
+        start = self._start[j]
+        if not self._follows[j]:
             return pick, (gear, start)
         if gear == in_force:
             return pick, state
