@@ -13,6 +13,7 @@ energy), not as differences.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -136,6 +137,8 @@ def check(path: Path, rtol: float) -> int:
             energy += abs(float(new[f"{case}|audit.battery_chemical_j"]))
             value = abs(float(new[key]))
             diff = value if quantity == "audit.relative_residual" else value / max(energy, 1e-300)
+        if math.isnan(diff):
+            diff = float("inf")  # a NaN (a residual, or inf against inf) fails, not passes
         if diff >= worst.get(quantity, (-1.0, ""))[0]:
             worst[quantity] = (diff, key.split("|", 1)[0])
     failed = 0

@@ -328,3 +328,68 @@ def test_the_command_line_and_the_vehicle_file_take_a_minimum_time_in_gear(
     own.write_text(text + "energy_management: {min_gear_s: -2}\n")
     filed_bad = runner.invoke(app, ["evaluate", str(own)])
     assert filed_bad.exit_code == 2 and "energy_management.min_gear_s" in filed_bad.stderr
+
+
+def _quick_traction_shifts(result, min_s: float = 2.0) -> int:  # type: ignore[no-untyped-def]
+    """Shifts between engaged gears within `min_s` of the last one in a run of traction
+    steps (a braking or standstill step ends the run), in a result."""
+    from hevsize.evaluator.points import Mode
+
+    gear = np.asarray(result.steps["gear"])
+    time = np.asarray(result.steps["time_s"])
+    traction = (np.asarray(result.steps["mode"]) != Mode.braking) & (
+        np.asarray(result.steps["speed_m_per_s"]) > 0.0
+    )
+    quick, last = 0, -np.inf
+    for i in range(1, gear.size):
+        if not (traction[i] and traction[i - 1]):
+            last = time[i]
+        elif gear[i] != gear[i - 1] and gear[i] > 0 and gear[i - 1] > 0:
+            quick += int(time[i] - last < min_s)
+            last = time[i]
+    return quick
+
+
+def test_the_charge_limit_repair_keeps_the_held_gear_and_low_starts_still_sustain() -> None:
+    # Started near the top of the window, the charge limit re-chooses many steps; with
+    # the gear kept there (`candidate_rescale(keep_gear=True)`), no quick shift is left
+    # (without it: 81 on the 48 V car's UDDS from 0.79, 41 on the P2's). Started just
+    # above the bottom (0.305), the discharge repair picks its gear freely and the runs
+    # sustain charge within 1 % NEC (keeping the gear there had them at -2.9 %/-1.5 %).
+    udds = load_cycle("udds")
+    hold = EcmsParams(min_gear_s=2.0)
+    for arch in ("mild48", "p2"):
+        veh = vehicle(arch)
+        assert (
+            _quick_traction_shifts(evaluate(veh, udds, initial_soc_frac=0.79, strategy=hold)) == 0
+        )
+    for arch in ("mild48", "p2", "p2_p4"):
+        low = evaluate(vehicle(arch), udds, initial_soc_frac=0.305, strategy=hold)
+        assert low.diagnostics["converged"] and abs(low.nec_frac) <= 0.01, arch
+
+
+def test_a_gear_hold_alone_does_not_keep_the_engine_state_in_repairs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # What `run_ecms` asks of the battery-limit repair: the engine state kept only with
+    # minimum engine times, the gear only with a time in gear.
+    import hevsize.evaluator.run_ecms as run_ecms
+
+    asked: list[tuple[bool, bool]] = []
+    real = run_ecms.candidate_rescale
+
+    def spy(sets, choices, keep_engine=False, keep_gear=False):  # type: ignore[no-untyped-def]
+        asked.append((keep_engine, keep_gear))
+        return real(sets, choices, keep_engine=keep_engine, keep_gear=keep_gear)
+
+    monkeypatch.setattr(run_ecms, "candidate_rescale", spy)
+    veh, trace = vehicle("p2"), load_cycle("udds")
+    for params, want in (
+        (EcmsParams(min_gear_s=2.0), (False, True)),
+        (EcmsParams(min_engine_on_s=5.0, min_engine_off_s=3.0), (True, False)),
+        (EcmsParams(min_engine_on_s=5.0, min_gear_s=2.0), (True, True)),
+        (EcmsParams(), (False, False)),
+    ):
+        asked.clear()
+        evaluate(veh, trace, strategy=params)
+        assert asked and set(asked) == {want}, (params, asked)

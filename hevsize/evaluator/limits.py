@@ -87,7 +87,7 @@ class Repair:
 Tracer = Callable[[OperatingPoints], tuple[FloatArray, BatteryTrace]]
 
 #: Fixed-point passes (trace, re-evaluate the steps beyond a limit).
-_PASSES = 8
+_PASSES = 16
 #: Rounds of shedding and passes again (`enforce_battery_limits`).
 _SHED_ROUNDS = 2
 #: The traction scale's root search: the bracket it ends in is at most
@@ -539,7 +539,9 @@ def candidate_rescale(
     `keep_engine` (minimum engine times, `hevsize.evaluator.dwell`), a step beyond a
     battery limit takes a candidate with the chosen one's engine state where one is within
     the limit, so the repair does not undo the hold; with `keep_gear` (a minimum time in
-    gear, `dwell.GearHold`), then also the chosen one's gear where one is."""
+    gear, `dwell.GearHold`), then also the chosen one's gear where one is, over the charge
+    limit only. A kept state is taken only among the candidates that deliver as well as
+    the best within the limit."""
 
     def rescaled(rows: IntArray, scale: FloatArray, picks: list[IntArray]) -> OperatingPoints:
         parts = []
@@ -600,13 +602,22 @@ def candidate_rescale(
             else:
                 ok = c.points["feasible"][local] & (power <= limit)
             ok &= c.penalty_w[local] < 1e11
+            # A hold's state is kept only by candidates that deliver as well as the best
+            # within the limit (a kept state never costs demand), and the gear only when
+            # charging (at the bottom of the window the limit decides: keeping the gear
+            # there moved the charge the search aimed at, and runs started at 0.305 lost
+            # their 1 % NEC).
+            pen = c.penalty_w[local]
+            best = np.min(np.where(ok, pen, np.inf), axis=1, keepdims=True)
+            serves = ok & (pen <= best + 1e-6 + 1e-12 * np.abs(best))
             if keep_engine:
                 engine = np.asarray(c.points["engine_on"])[local]
-                same = ok & (engine == engine[np.arange(local.size), chosen[local], np.newaxis])
+                same = serves & (engine == engine[np.arange(local.size), chosen[local], np.newaxis])
                 ok = np.where(np.any(same, axis=1)[:, np.newaxis], same, ok)
-            if keep_gear:
+                serves &= ok
+            if keep_gear and charge:
                 gears = c.points.candidate_gears()
-                same = ok & (gears == gears[chosen[local]][:, np.newaxis])
+                same = serves & (gears == gears[chosen[local]][:, np.newaxis])
                 ok = np.where(np.any(same, axis=1)[:, np.newaxis], same, ok)
             # Over the charge limit: charge as close to it as allowed (the charge balance
             # the strategy chose changes least). Over the discharge limit (the bottom of
