@@ -435,7 +435,8 @@ def _within_discharge(
     engine starts included in `start_w`): another of the strategy's candidates that meets
     the limit with no more deficit than the chosen point (a hybrid's engine takes over at
     the bottom of the window), else the chosen point at a wheel force scaled down
-    (`_bisect_traction`)."""
+    (`_bisect_traction`), or the candidate drawing least scaled down where it, feasible,
+    delivers more (`Repair.rescale_least`)."""
     scaled = _bisect_traction(repair.rescale, rows, limit_w, start_w)
     over = np.flatnonzero(points["battery_power_w"][rows] + start_w > limit_w)
     if not over.size:
@@ -577,9 +578,11 @@ def candidate_rescale(
             # scale (feasible but for the battery); the chosen one where there is none.
             for c, k in zip(sets, choices, strict=True):
                 usable = c.penalty_w < 1e11
+                if not usable.size:
+                    least.append(k)
+                    continue
                 power = np.where(usable, c.points["battery_power_w"], np.inf)
-                pick = np.argmin(power, axis=1) if power.size else k
-                least.append(np.where(np.any(usable, axis=1), pick, k) if power.size else k)
+                least.append(np.where(np.any(usable, axis=1), np.argmin(power, axis=1), k))
         return rescaled(rows, scale, least)
 
     def within(

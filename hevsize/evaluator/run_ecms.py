@@ -339,7 +339,7 @@ def _repaired(
     start_energy_j: float,
 ) -> _Repaired:
     """`choices` within the battery limits (`limits.enforce_battery_limits`, as
-    as `assemble` applies them to the points of the other strategies)."""
+    `assemble` applies them to the points of the other strategies)."""
     tracer = battery_tracer(pt, steps, soc0, start_energy_j)
     rescale = _rescale(sets, choices, hold)
     chosen = chosen_points(sets, choices, steps.n_steps)
