@@ -274,3 +274,23 @@ def test_no_step_is_cut_deeper_than_its_soc_requires() -> None:
     bus = gen + st["rear_machine_electrical_power_w"] + st["front_machine_electrical_power_w"]
     bus = bus + st["aux_electrical_w"]
     assert st["battery_power_w"][short] == pytest.approx(bus[short], abs=1e-6)
+
+
+def test_feasibility_is_judged_at_the_actual_soc_not_the_reference() -> None:
+    # The shipped BEV compact from a full pack on US06: near t = 574 s it draws ~90.7 kW
+    # at SOC ~0.915, more than the pack gives at the reference SOC the choice was costed
+    # at (the window's middle: 84.1 kW) but within its limit at the SOC it has (91.6 kW).
+    # The step is feasible; before, the reference-SOC flag stayed on the chosen point and
+    # 2 such steps were counted in `infeasible_steps`.
+    veh = load_vehicle(ROOT / "requirements_specs" / "vehicle_bev_compact.yaml")
+    pack = veh.battery
+    assert pack is not None and veh.cs_soc_frac is not None
+    result = evaluate(veh, load_cycle("us06"), initial_soc_frac=pack.soc_max_frac)
+    assert result.infeasible_steps == 0 and result.battery_limit_steps == 0
+    st = {k: np.asarray(v) for k, v in result.steps.items()}
+    reference = float(pack.max_discharge_power_w(veh.cs_soc_frac))
+    over = st["battery_power_w"] > reference
+    assert over.sum() >= 2
+    actual = pack.max_discharge_power_w(st["soc_frac"][over])
+    assert np.all(st["battery_power_w"][over] <= actual * (1 + 1e-9))
+    assert np.all(st["feasible"][over])

@@ -176,8 +176,11 @@ class BlockCandidates:
         return np.concatenate([b.candidate_gears() for b in self.blocks])
 
     def with_feasible(self, feasible: np.ndarray) -> BlockCandidates:
-        """The same candidates with another feasibility mask."""
-        return replace(self, cost={**self.cost, "feasible": feasible})
+        """The same candidates with another feasibility mask for the strategies' costs
+        (e.g. with the battery at the reference SOC); `take` keeps reporting the
+        components' own (the limits judge the battery at the actual SOC)."""
+        own = self.cost.get("component_feasible", self.cost["feasible"])
+        return replace(self, cost={**self.cost, "feasible": feasible, "component_feasible": own})
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.cost[name]
@@ -194,7 +197,8 @@ class BlockCandidates:
             )
             steps = self.steps.subset(rows, column=False)
             return replace(self, steps=steps, cost=cost, fixed=fixed).take(choice)
-        feasible = np.take_along_axis(self.cost["feasible"], choice[:, np.newaxis], axis=1)[:, 0]
+        own = self.cost.get("component_feasible", self.cost["feasible"])
+        feasible = np.take_along_axis(own, choice[:, np.newaxis], axis=1)[:, 0]
         if self.fixed is not None:
             points = self.fixed.take(choice)
         else:
