@@ -190,8 +190,10 @@ def test_a_bev_past_its_range_stops_at_the_bottom_of_the_window() -> None:
     veh = vehicle("bev")
     pack = veh.battery
     assert pack is not None and veh.front_axle is None  # (the wheel balance below)
-    one = evaluate(veh, UDDS)
-    result = evaluate(veh, UDDS.repeat(16))
+    # (From the window's middle, not the default full start: the pack then empties within
+    # 16 UDDS.)
+    one = evaluate(veh, UDDS, initial_soc_frac=0.525)
+    result = evaluate(veh, UDDS.repeat(16), initial_soc_frac=0.525)
     st = result.steps
     soc, dt = np.asarray(st["soc_frac"]), np.asarray(st["dt_s"])
     empty = int(np.argmax(soc <= pack.soc_min_frac + 1e-6))
@@ -219,7 +221,7 @@ def test_a_bev_past_its_range_stops_at_the_bottom_of_the_window() -> None:
     balance = sum(np.asarray(st[f]) for f in forces) - np.asarray(st["wheel_force_n"])
     assert np.max(np.abs(balance)) <= 1e-9 * np.max(np.abs(np.asarray(st["wheel_force_n"])))
     with pytest.raises(UnmetDemandError):
-        evaluate(veh, UDDS.repeat(16), on_unmet="error")
+        evaluate(veh, UDDS.repeat(16), initial_soc_frac=0.525, on_unmet="error")
 
 
 def test_a_hybrid_at_the_bottom_of_the_window_starts_its_engine() -> None:

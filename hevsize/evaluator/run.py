@@ -12,7 +12,7 @@ from hevsize.evaluator.results import CycleResult
 from hevsize.evaluator.rule_based import run_rule_based
 from hevsize.evaluator.run_ecms import run_ecms
 from hevsize.evaluator.strategies import StrategyParams, strategy_params
-from hevsize.vehicle import Vehicle
+from hevsize.vehicle import Architecture, Vehicle
 
 _UNMET_POLICIES = ("report", "error")
 _CHARGE_MODES = ("auto", "charge_sustaining", "charge_depleting")
@@ -25,7 +25,8 @@ def soc_targets(
 
     Defaults: CS SOC `Vehicle.cs_soc_frac` (the middle of the pack window; the bottom for a
     plug-in); initial SOC equal to it, or the top of the window for a plug-in in
-    ``auto``/``charge_depleting`` mode.
+    ``auto``/``charge_depleting`` mode and for a BEV (SAE J1634 (2021) tests a BEV from a
+    full charge; nothing in its energy management sustains a SOC).
     """
     pack = vehicle.battery
     if pack is None:
@@ -34,9 +35,8 @@ def soc_targets(
     assert default_cs is not None
     cs = default_cs if cs_soc_frac is None else cs_soc_frac
     depleting = charge_mode == "charge_depleting" or (charge_mode == "auto" and vehicle.plug_in)
-    start = (
-        (pack.soc_max_frac if depleting else cs) if initial_soc_frac is None else (initial_soc_frac)
-    )
+    full = depleting or vehicle.architecture is Architecture.bev
+    start = (pack.soc_max_frac if full else cs) if initial_soc_frac is None else initial_soc_frac
     return start, cs, depleting and start > cs
 
 
