@@ -138,8 +138,8 @@ def _bisect_traction(
     active = np.flatnonzero(~met)
     lo, hi = np.zeros(rows.size), np.ones(rows.size)
     f_hi = np.asarray(full["battery_power_w"] - target, dtype=float)
-    f_lo = np.asarray(rescale(rows[active], np.zeros(active.size))["battery_power_w"], dtype=float)
-    f_lo = _scatter(rows.size, active, f_lo - target[active])
+    f_lo = np.zeros(rows.size)
+    f_lo[active] = rescale(rows[active], np.zeros(active.size))["battery_power_w"] - target[active]
     side = np.zeros(rows.size, np.int8)  # the end kept last (+1 lo, -1 hi), for Illinois
     # Not even zero force meets the limit: scale 0 (the floor; `_traction_limits`).
     active = active[f_lo[active] < 0.0]
@@ -162,13 +162,6 @@ def _bisect_traction(
         settled = (hi[active] - lo[active] <= 2.0**-_BISECTION_STEPS) | (ok & (f >= -tol))
         active = active[~settled]
     return rescale(rows, np.where(met, 1.0, lo))
-
-
-def _scatter(n: int, index: IntArray, values: FloatArray) -> FloatArray:
-    """An array of `n` zeros with `values` at `index`."""
-    out = np.zeros(n)
-    out[index] = values
-    return out
 
 
 def enforce_battery_limits(
@@ -611,24 +604,27 @@ def candidate_rescale(
             # there moved the charge the search aimed at, and runs started at 0.305 lost
             # their 1 % NEC).
             pen = c.penalty_w[local]
-            best = np.min(np.where(ok, pen, np.inf), axis=1, keepdims=True)
-            serves = ok & (pen <= best + 1e-6 + 1e-12 * np.abs(best))
+            kept = []
             if keep_engine:
                 engine = np.asarray(c.points["engine_on"])[local]
-                same = serves & (engine == engine[np.arange(local.size), chosen[local], np.newaxis])
-                ok = np.where(np.any(same, axis=1)[:, np.newaxis], same, ok)
-                serves &= ok
+                kept.append(engine == engine[np.arange(local.size), chosen[local], np.newaxis])
             if keep_gear and charge:
                 gears = c.points.candidate_gears()
-                same = serves & (gears == gears[chosen[local]][:, np.newaxis])
-                ok = np.where(np.any(same, axis=1)[:, np.newaxis], same, ok)
+                kept.append(gears == gears[chosen[local]][:, np.newaxis])
+            if kept:
+                best = np.min(np.where(ok, pen, np.inf), axis=1, keepdims=True)
+                serves = ok & (pen <= best + 1e-6 + 1e-12 * np.abs(best))
+                for match in kept:
+                    same = serves & match
+                    ok = np.where(np.any(same, axis=1)[:, np.newaxis], same, ok)
+                    serves &= ok
             # Over the charge limit: charge as close to it as allowed (the charge balance
             # the strategy chose changes least). Over the discharge limit (the bottom of
             # the window): the least fuel that keeps the draw within it (the engine
             # carries what the pack cannot), as `_fresh_candidates` chooses for the rules.
             # Deficits penalised as in the strategies' cost.
             spent = power - limit if charge else c.fuel_power_w[local]
-            cost = spent + c.penalty_w[local]
+            cost = spent + pen
             k = np.argmin(np.where(ok, cost, np.inf), axis=1)
             found_any[inside] = np.any(ok, axis=1)
             parts.append((inside, c.points.take(k, rows=local)))
