@@ -125,6 +125,7 @@ def check(path: Path, rtol: float) -> int:
     added_quantities = sorted({k.split("|", 1)[1] for k in new} - known)
     new = {k: v for k, v in new.items() if k.split("|", 1)[1] in known}
     worst: dict[str, tuple[float, str]] = {}
+    moved: dict[str, float] = {}
     for key in sorted(set(old) | set(new)):
         case, quantity = key.split("|", 1)
         diff = (
@@ -141,6 +142,8 @@ def check(path: Path, rtol: float) -> int:
             diff = float("inf")  # a NaN (a residual, or inf against inf) fails, not passes
         if diff >= worst.get(quantity, (-1.0, ""))[0]:
             worst[quantity] = (diff, key.split("|", 1)[0])
+        if diff > rtol:
+            moved[case] = max(moved.get(case, 0.0), diff)
     failed = 0
     for quantity, (diff, case) in sorted(worst.items()):
         flag = "FAIL" if diff > rtol else "ok"
@@ -148,6 +151,18 @@ def check(path: Path, rtol: float) -> int:
         print(f"{quantity:<52} {diff:10.3g}  {flag:4}  worst case {case}")
     n_cases = len({k.split("|", 1)[0] for k in new})
     print(f"{n_cases} cases, {len(worst)} quantities, {failed} above rtol {rtol:g}")
+    for case in sorted(moved):
+        fuel = {
+            q: float(new[k] / old[k] - 1.0) if k in old and k in new else math.nan
+            for q in ("fuel_mass_kg", "fuel_soc_corrected_kg")
+            for k in (f"{case}|summary.{q}",)
+        }
+        nec = f"{case}|summary.nec_frac"
+        print(
+            f"  moved: {case:<44} worst {moved[case]:8.3g}  fuel {fuel['fuel_mass_kg']:+.3%}"
+            f"  corrected {fuel['fuel_soc_corrected_kg']:+.3%}"
+            f"  NEC {float(old[nec]):+.4f} -> {float(new[nec]):+.4f}"
+        )
     if added:
         print(f"{len(added)} cases not in the recording (not compared): {', '.join(added)}")
     if added_quantities:

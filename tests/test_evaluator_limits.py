@@ -13,6 +13,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from evaluator_vehicles import vehicle
 
 from hevsize.api import load_vehicle
+from hevsize.components.battery import BatteryPack
 from hevsize.cycles import Cycle, load_cycle
 from hevsize.evaluator import Mode, UnmetDemandError, evaluate
 from hevsize.evaluator.braking import braking_block
@@ -296,3 +297,97 @@ def test_feasibility_is_judged_at_the_actual_soc_not_the_reference() -> None:
     actual = pack.max_discharge_power_w(st["soc_frac"][over])
     assert np.all(st["battery_power_w"][over] <= actual * (1 + 1e-9))
     assert np.all(st["feasible"][over])
+
+
+def _charge_loop(
+    pack: BatteryPack, power: np.ndarray, dt: np.ndarray, soc0: float, levels: tuple[float, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The top-of-window charge limit by hand, one step at a time: a step charging more
+    than `max_charge_power_in_window_w` of its SOC takes the largest of `levels` within it
+    (a discrete repair), and the SOC moves by coulomb counting."""
+    soc, out = [soc0], []
+    for p, h in zip(power, dt, strict=True):
+        limit = float(pack.max_charge_power_in_window_w(soc[-1], h))
+        if p < limit:
+            p = min(level for level in levels if level >= limit)
+        current, _ = pack.current_a(float(p), soc[-1])
+        soc.append(float(pack.soc_step(soc[-1], current, h)))
+        out.append(p)
+    return np.asarray(out), np.asarray(soc)
+
+
+@pytest.mark.parametrize("sweeps", [40, 2])
+def test_the_charge_limit_with_discrete_repairs_follows_the_soc_they_leave(
+    sweeps: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # `limited_powers` with `settle`: 600 s of charging at 30 kW from 0.05 below the
+    # top of the P2's window, every 7th second driving at 8 kW. A step over its limit
+    # takes the largest of 0, -2, -5, -10 kW within it, so the SOC it leaves depends on
+    # the SOC before it: the run at the top couples every step to the last. Checked
+    # against the loop above (SOC to 1e-12); with 2 sweeps the window-by-window solution
+    # (`_limited_windows`) does the work.
+    import hevsize.evaluator.battery_path as bp
+
+    monkeypatch.setattr(bp, "_MAX_SWEEPS", sweeps)
+    pack = vehicle("p2").battery
+    assert pack is not None
+    n = 600
+    power = np.where(np.arange(n) % 7 == 6, 8e3, -30e3)
+    dt = np.ones(n)
+    soc0 = pack.soc_max_frac - 0.05
+    levels = (0.0, -2e3, -5e3, -10e3)
+
+    def settle(steps: np.ndarray, limit_w: np.ndarray) -> np.ndarray:
+        grid = np.asarray(levels)
+        return np.asarray([grid[grid >= lim].min() for lim in limit_w])
+
+    rows = np.arange(n)
+    clipped, soc = bp.limited_powers(pack, power, dt, soc0, rows, side="charge", settle=settle)
+    hand_power, hand_soc = _charge_loop(pack, power, dt, soc0, levels)
+    assert np.max(np.abs(soc - hand_soc)) <= 1e-12
+    np.testing.assert_allclose(clipped, hand_power, rtol=0, atol=1e-6)
+    # The run reaches the top and stays near it: the repairs keep charging what they can
+    # (245 of the 514 charging steps still charge; with the limit taken as 0 once the SOC
+    # had passed the top, none after it would).
+    assert soc.max() <= pack.soc_max_frac + 1e-12
+    assert soc[-1] >= pack.soc_max_frac - 0.01
+    assert np.sum(clipped[power < 0] < 0.0) > 200
+
+
+def test_a_full_pack_does_not_stop_the_engine_for_the_rest_of_the_cycle() -> None:
+    # The test series car at a fixed s = 4 over UDDS from the middle of its window: the
+    # choices run the generator 73 % of the time, charging, and the pack reaches the top
+    # of its window (0.80) after about 200 s. Before, every charging step after the trace
+    # (climbing on above the top) first passed it was repaired to an engine-off point:
+    # the engine ran 19 % of the time and the pack ended at SOC 0.47. Now each step over
+    # the limit at the SOC the repairs leave it takes the candidate charging closest to
+    # that limit, and the pack stays at the top. Checked here independently: at the
+    # actual SOC of every repaired step, no candidate within its limit charges more.
+    from hevsize.evaluator import EcmsParams
+    from hevsize.evaluator.candidates import CandidateGrid, candidate_sets
+    from hevsize.evaluator.ecms import choose
+
+    veh = vehicle("series")
+    pack = veh.battery
+    assert pack is not None
+    result = evaluate(veh, UDDS, strategy=EcmsParams(equivalence_factor=4.0))
+    st = result.steps
+    soc = np.asarray(st["soc_frac"])
+    assert result.soc_in_window and result.battery_limit_steps == 0
+    assert abs(result.audit.relative_residual) <= 1e-9 and result.unmet.n_steps == 0
+    assert soc[-1] >= pack.soc_max_frac - 0.002
+    assert result.engine_on_frac > 0.3
+    steps = cycle_steps(veh, UDDS)
+    sets = candidate_sets(Powertrain(veh), steps, CandidateGrid(), pack.mid_window_soc_frac)
+    chosen = choose(sets, np.full(steps.n_steps, 4.0))
+    traction = sets[0]
+    picked = traction.points["battery_power_w"][np.arange(traction.index.size), chosen[0]]
+    power = np.asarray(st["battery_power_w"])[traction.index]
+    repaired = np.flatnonzero(np.abs(power - picked) > 1e-6)
+    assert repaired.size > 50
+    k = traction.index[repaired]
+    limit = pack.max_charge_power_in_window_w(soc[k], np.asarray(st["dt_s"])[k])
+    options = traction.points["battery_power_w"][repaired]
+    ok = traction.points["feasible"][repaired] | (options < 0.0)
+    better = ok & (options >= limit[:, np.newaxis] + 1.0) & (options < power[repaired, None] - 1.0)
+    assert not np.any(better)

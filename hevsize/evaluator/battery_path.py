@@ -23,8 +23,11 @@ from hevsize.components.battery import _LIMIT_RTOL, AH_TO_C, BatteryPack
 from hevsize.evaluator.paths import BoolArray, FloatArray
 from hevsize.evaluator.recurrence import soc_recurrence
 
-#: Picard sweeps of the SOC fixed point before falling back to the explicit time loop.
+#: Picard sweeps of the SOC fixed point before falling back to the explicit time loop
+#: (`battery_trace`) or to windows of steps (`limited_powers`, `_limited_windows`).
 _MAX_SWEEPS = 40
+#: Steps per window of `_limited_windows`, and its sweeps over the rest of the cycle.
+_WINDOW = 32
 #: SOC a charging step may end above the top of the window, or a discharging step below
 #: its bottom (rounding) [-].
 WINDOW_TOL_FRAC = 1e-9
@@ -230,6 +233,7 @@ def limited_powers(
     *,
     side: str = "charge",
     floor_w: FloatArray | None = None,
+    settle: Callable[[NDArray[np.intp], FloatArray], FloatArray] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Terminal powers held within the pack's limits at their own actual SOC, and that SOC
     trace (``steps + 1`` values).
@@ -237,11 +241,17 @@ def limited_powers(
     ``P'_k = clip(P_k, max_charge_power_in_window_w(SOC_k, dt_k),
     max_discharge_power_in_window_w(SOC_k, dt_k))`` with ``SOC`` from ``P'``
     (`battery_trace`'s recurrence): a fixed point, solved by the same causal Picard sweeps
-    with the clip inside each sweep; the explicit time loop if they do not settle within
-    `_MAX_SWEEPS`. With `rows`, only those steps are clipped, and only on one `side`:
+    with the clip inside each sweep; if they do not settle within `_MAX_SWEEPS`, the rest
+    of the cycle window by window (`_limited_windows`). With `rows`, only those steps are
+    clipped, and only on one `side`:
     ``"charge"`` (braking steps, `hevsize.evaluator.limits`) or ``"discharge"`` (traction
     steps), the latter no lower than `floor_w` per row where given (the power a step draws
     at zero wheel force: its accessories, which the cut cannot shed).
+
+    With `settle` (charge side), a step whose clip binds takes ``settle(steps, limit)``
+    instead of the limit itself: the power of the point a discrete repair would choose
+    there (at or above the limit), so that the SOC the later steps see is the one that
+    point leaves them.
     """
     if side not in ("charge", "discharge"):
         raise ValueError(f"side must be 'charge' or 'discharge', got {side!r}")
@@ -265,7 +275,15 @@ def limited_powers(
             return out
         if side == "charge":
             lo = pack.max_charge_power_in_window_w(soc[pick], dt[pick])
-            out[pick] = np.maximum(power[pick], lo)
+            own = power[pick]
+            if settle is None:
+                out[pick] = np.maximum(own, lo)
+                return out
+            over = own < lo
+            if np.any(over):
+                steps = pick[over] + (0 if at is None or at.start is None else at.start)
+                own[over] = settle(steps, lo[over])
+            out[pick] = own
             return out
         hi = pack.max_discharge_power_in_window_w(soc[pick], dt[pick])
         out[pick] = np.minimum(
@@ -282,10 +300,10 @@ def limited_powers(
         if not np.any(moved):
             return clip(power_w, soc[:-1]), soc
     # The sweeps are causal: the SOC up to the first step still moving is final.
-    return _limited_loop(pack, power_w, dt_s, soc, int(np.argmax(moved)), clip)
+    return _limited_windows(pack, power_w, dt_s, soc, int(np.argmax(moved)), clip)
 
 
-def _limited_loop(
+def _limited_windows(
     pack: BatteryPack,
     power_w: FloatArray,
     dt_s: FloatArray,
@@ -293,14 +311,31 @@ def _limited_loop(
     first: int,
     clip: Callable[[FloatArray, FloatArray, slice], FloatArray],
 ) -> tuple[FloatArray, FloatArray]:
-    """`limited_powers` by the explicit time loop from step `first` (`soc` final up to
-    it): step ``k`` clipped at its own SOC, one step at a time (a long run at the window's
-    bottom couples every step to the one before, and the sweeps settle one step per sweep)."""
+    """`limited_powers` from step `first` on (`soc` final up to it), over windows of
+    `_WINDOW` steps in turn.
+
+    A long run at a limit couples every step to the one before (at the bottom of the
+    window each step may draw what the one before left; at the top a repaired point's
+    charge depends on the SOC the last one left), and sweeps over the whole rest of the
+    cycle then settle a few steps each, their SOC swinging between far too high and far
+    too low behind those. The recurrence is causal, so a window's SOC depends only on the
+    steps before it: its sweeps, from the SOC it starts at (a flat first guess), settle at
+    least one more of its steps each, so at most ``_WINDOW + 1`` sweeps solve it. (The
+    explicit time loop this replaces took 0.25 ms a step; a window's sweep costs about as
+    much as one step of it, and settles several steps.)
+    """
     soc = soc.copy()
-    clipped = clip(power_w, soc[:-1], slice(None))
-    for k in range(max(first - 1, 0), power_w.size):
-        one = clip(power_w[k : k + 1], soc[k : k + 1], slice(k, k + 1))
-        clipped[k] = one[0]
-        current, _ = pack.current_a(one, soc[k : k + 1])
-        soc[k + 1] = pack.soc_step(soc[k], current, dt_s[k])[0]
-    return clipped, soc
+    n = power_w.size
+    for a in range(max(first - 1, 0), n, _WINDOW):
+        b = min(a + _WINDOW, n)
+        at = slice(a, b)
+        local = np.full(b - a + 1, soc[a])
+        for _ in range(b - a + 1):
+            clipped = clip(power_w[at], local[:-1], at)
+            new = _sweep(pack, clipped, dt_s[at], float(soc[a]), local[:-1], clipped < 0.0)
+            settled = not np.any(np.abs(new - local) > 1e-15)
+            local = new
+            if settled:
+                break
+        soc[a : b + 1] = local
+    return clip(power_w, soc[:-1], slice(None)), soc

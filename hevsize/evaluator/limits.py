@@ -24,7 +24,9 @@ and a step taken back to the strategy's point less):
   (`Repair`; for a strategy without candidates, the standstill candidates): among the
   candidates charging no more than the limit, the one charging closest to it (deficits
   penalised as in the strategies' cost), so the charge balance the strategy chose
-  changes least;
+  changes least. Which steps are over, and their limits, come from one fixed point of
+  the SOC with those repairs and the regenerating steps cut to the limit in it
+  (`_charge_limits`), not from the trace of the points before them;
 - then, where nothing keeps a step within the bottom of the window (a BEV past its
   range), a machine at zero torque, or drawing while braking, is switched off and the
   electrical accessories are shed (`_shed_accessories`); what that leaves the later steps
@@ -75,12 +77,20 @@ class Repair:
     one.
     ``rescale_least(rows, scale)``: as ``rescale``, for the candidate drawing least from
     the battery at full wheel force (where an engine carries most of the step).
+    ``charge_levels(rows)``: for steps `rows` (sorted), ``levels(steps, limit_w)``, the
+    battery power of the candidate ``within_charge`` takes at ``limit_w`` (without a hold's
+    preferences; NaN where none is within it), or None where a repair has no candidates.
     """
 
     rescale: Callable[[IntArray, FloatArray], OperatingPoints]
     within_charge: Callable[[IntArray, FloatArray], OperatingPoints]
     within_discharge: Callable[[IntArray, FloatArray], tuple[OperatingPoints, BoolArray]]
     rescale_least: Callable[[IntArray, FloatArray], OperatingPoints]
+    charge_levels: Callable[[IntArray], Levels] | None = None
+
+
+#: ``levels(steps, limit_w)``: the battery power [W] a step takes at a charge limit.
+Levels = Callable[[IntArray, FloatArray], FloatArray]
 
 
 #: Trace, given the chosen points (terminal power with the engine starts included).
@@ -333,25 +343,48 @@ def _repair_passes(
         soc = tr.soc_frac[:-1]
         start_w = power - points["battery_power_w"]
         mode = points["mode"]
+        # The steps over a charge limit, held to it at the SOC their repairs leave them,
+        # with the regenerating steps from their own points (one fixed point,
+        # `_charge_limits`): only those over it there are repaired, the braking steps cut
+        # to it (the others back to their own points, as the next pass's
+        # `_braking_at_actual_limits` would take them).
         # (A braking step that draws, its accessories over regeneration, is over only at
         # the bottom of the window, which no cut of its regeneration mends.)
-        braking = np.flatnonzero(bad & (mode == Mode.braking) & (power < 0.0))
+        own_regen = original["battery_power_w"][regen] + start_w[regen]
+        fixed_power = power.copy()
+        fixed_power[regen] = own_regen
+        over_charge = _charge_limits(
+            pack,
+            steps,
+            fixed_power,
+            float(tr.soc_frac[0]),
+            np.union1d(np.flatnonzero(bad & (power < 0.0)), regen),
+            start_w,
+            None if rescale is None else rescale.charge_levels,
+            (mode != Mode.braking) & (rescale is not None),
+        )
+        charge_lo = over_charge - start_w
+        binds = np.isfinite(over_charge)
+        braking = np.flatnonzero(binds & (mode == Mode.braking))
+        freed = regen[~binds[regen] & (power[regen] > own_regen)]
         changed = False
+        if freed.size:
+            points = _replace_rows(points, freed, _rows_of(original, freed))
+            changed = True
         if braking.size:
             s = steps.subset(braking, column=False)
-            limit = _charge_limit(pack, steps, soc, start_w, braking)
-            new = braking_block(pt, s, limit, points["engine_on"][braking])
+            new = braking_block(pt, s, charge_lo[braking], points["engine_on"][braking])
             points = _replace_rows(points, braking, new)
             changed = True
         moving = (steps.force_n > 0.0) & (steps.speed_m_per_s > 0.0)
         traction = np.setdiff1d(np.flatnonzero(bad & (power > 0.0) & moving), stuck)
         # Charging at rest (series charging) too: among the strategy's own candidates, or
         # (rule-based) the standstill candidates.
-        at_rest = bad & (power < 0.0) & (steps.speed_m_per_s <= 0.0)
-        charging = np.flatnonzero(bad & (power < 0.0) & moving | (at_rest & (rescale is not None)))
+        at_rest = binds & (steps.speed_m_per_s <= 0.0)
+        charging = np.flatnonzero(binds & moving | (at_rest & (rescale is not None)))
         resting = np.flatnonzero(at_rest) if rescale is None else np.zeros(0, np.intp)
         if resting.size:
-            limit = _charge_limit(pack, steps, soc, start_w, resting)
+            limit = charge_lo[resting]
             new = _fresh_standstill(pt, steps, resting).within_charge(resting, limit)
             points = _replace_rows(points, resting, new)
             changed = True
@@ -360,7 +393,9 @@ def _repair_passes(
             # A strategy without candidates (rule-based): the least-deficit, least-fuel
             # candidate of the grid within the limit, else the least drawing one, scaled.
             rows = np.union1d(traction, charging)
-            lo = _charge_limit(pack, steps, soc, start_w, rows)
+            lo = np.where(
+                binds[rows], charge_lo[rows], _charge_limit(pack, steps, soc, start_w, rows)
+            )
             hi = pack.max_discharge_power_in_window_w(soc[rows], steps.dt_s[rows])
             hi = hi - start_w[rows]
             repair = _fresh_candidates(pt, steps, rows, lo, hi, points["engine_on"][rows])
@@ -376,8 +411,7 @@ def _repair_passes(
             stuck = np.union1d(stuck, traction[over & (limit < floor)])
             changed = True
         if repair is not None and charging.size:
-            limit = _charge_limit(pack, steps, soc, start_w, charging)
-            new = repair.within_charge(charging, limit)
+            new = repair.within_charge(charging, charge_lo[charging])
             points = _replace_rows(points, charging, new)
             changed = True
         changed_passes += int(changed or regen_cut or restored)
@@ -475,6 +509,58 @@ def _traction_limits(
     )
     limit = pack.max_discharge_power_in_window_w(soc[rows], steps.dt_s[rows])
     return np.asarray(limit), np.asarray(floor)
+
+
+def _charge_limits(
+    pack: BatteryPack,
+    steps: Steps,
+    power: FloatArray,
+    soc0: float,
+    rows: IntArray,
+    start_w: FloatArray,
+    levels: Callable[[IntArray], Levels] | None,
+    discrete: BoolArray,
+) -> FloatArray:
+    """Per step, the charge limit [W, terminal] of the steps of `rows` that are over it at
+    the SOC their repairs leave them (from `soc0`, terminal powers `power`); NaN elsewhere.
+
+    ``P_k = max(P_k, max_charge_power_in_window_w(SOC_k, dt_k))`` on `rows`, solved with the
+    SOC as one fixed point (`battery_path.limited_powers`), as `_traction_limits` does at
+    the bottom; a step of `discrete` takes there the power of the candidate the repair
+    will choose (`Repair.charge_levels`, `levels`), not the limit itself. Read off the one
+    trace instead, every charging step after the SOC first passes the top of the window is
+    over (the trace climbs on above it), and each was repaired to a point charging no
+    more than the limit at the top, an engine-off point, though those repairs drained the
+    pack: the series test car at ``s = 4`` on UDDS, whose choices run the engine 73 % of
+    the time, ran it 19 % of the time after the limits and ended at SOC 0.47 from 0.55.
+    With the limit itself in the fixed point (20 %, SOC 0.50), it kept the SOC at the top
+    where the candidate chosen (charging less) let it fall, and the same steps were
+    repaired; now the engine runs 38 % of the time and the pack stays at the top.
+    """
+    out = np.full(power.size, np.nan)
+    if not rows.size:
+        return out
+    settle = None
+    table = rows[discrete[rows]]
+    if levels is not None and table.size:
+        own = levels(table)
+
+        def settle(at: IntArray, limit_w: FloatArray) -> FloatArray:
+            """The chosen candidate's terminal power at the limit `limit_w` of steps `at`
+            (the limit itself for braking steps, whose regeneration is cut to it)."""
+            taken = np.array(limit_w, dtype=float)
+            pick = discrete[at]
+            if np.any(pick):
+                k = at[pick]
+                w = own(k, taken[pick] - start_w[k]) + start_w[k]
+                taken[pick] = np.where(np.isnan(w), taken[pick], w)
+            return taken
+
+    _, soc = limited_powers(pack, power, steps.dt_s, soc0, rows, side="charge", settle=settle)
+    limit = pack.max_charge_power_in_window_w(soc[rows], steps.dt_s[rows])
+    over = power[rows] < limit
+    out[rows[over]] = np.asarray(limit)[over]
+    return out
 
 
 def _charge_limit(
@@ -636,7 +722,42 @@ def candidate_rescale(
     def within_discharge(rows: IntArray, limit_w: FloatArray) -> tuple[OperatingPoints, BoolArray]:
         return within(rows, limit_w, False)
 
-    return Repair(rescale, within_charge, within_discharge, rescale_least)
+    def charge_levels(rows: IntArray) -> Levels:
+        # Per step, the candidates sorted by battery power, and for each position the power
+        # of the least-cost (closest to the limit, deficit penalised) candidate at or after
+        # it: a limit picks the first position at or above it.
+        width = max((c.fuel_power_w.shape[1] for c in sets if c.index.size), default=1)
+        power = np.full((rows.size, width), np.inf)
+        cost = np.full((rows.size, width), np.inf)
+        for c in sets:
+            if not c.index.size:
+                continue
+            pos = np.minimum(np.searchsorted(c.index, rows), c.index.size - 1)
+            inside = np.flatnonzero(c.index[pos] == rows)
+            local = pos[inside]
+            p = c.points["battery_power_w"][local]
+            ok = (c.points["feasible"][local] | (p < 0.0)) & (c.penalty_w[local] < 1e11)
+            power[inside, : p.shape[1]] = p
+            cost[inside, : p.shape[1]] = np.where(ok, p + c.penalty_w[local], np.inf)
+        order = np.argsort(power, axis=1, kind="stable")
+        power = np.take_along_axis(power, order, axis=1)
+        cost = np.take_along_axis(cost, order, axis=1)
+        least = np.minimum.accumulate(cost[:, ::-1], axis=1)[:, ::-1]
+        at = np.where((cost == least) & np.isfinite(cost), np.arange(width), width)
+        best = np.minimum.accumulate(at[:, ::-1], axis=1)[:, ::-1]
+        padded = np.concatenate((power, np.full((rows.size, 1), np.nan)), axis=1)
+        best_w = np.take_along_axis(
+            padded, np.concatenate((best, np.full((rows.size, 1), width)), axis=1), axis=1
+        )
+
+        def levels(steps: IntArray, limit_w: FloatArray) -> FloatArray:
+            i = np.searchsorted(rows, steps)
+            first = np.sum(power[i] < np.asarray(limit_w)[:, np.newaxis], axis=1)
+            return np.asarray(best_w[i, first])
+
+        return levels
+
+    return Repair(rescale, within_charge, within_discharge, rescale_least, charge_levels)
 
 
 def _fresh_standstill(pt: Powertrain, steps: Steps, rows: IntArray) -> Repair:

@@ -39,7 +39,7 @@ from hevsize.vehicle import Architecture
 
 IntArray = NDArray[np.intp]
 #: Correction passes of the charge-sustaining search on the actual SOC trajectory.
-_CORRECTIONS = 2
+_CORRECTIONS = 4
 
 
 @dataclass(frozen=True)
