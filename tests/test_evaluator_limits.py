@@ -391,3 +391,45 @@ def test_a_full_pack_does_not_stop_the_engine_for_the_rest_of_the_cycle() -> Non
     ok = traction.points["feasible"][repaired] | (options < 0.0)
     better = ok & (options >= limit[:, np.newaxis] + 1.0) & (options < power[repaired, None] - 1.0)
     assert not np.any(better)
+
+
+def test_a_step_the_engine_already_carries_within_its_limit_keeps_its_point() -> None:
+    # `limits._within_discharge` on two traction steps over their 10 kW discharge limit on
+    # the trace: the first already carried by the engine (an earlier pass's repair:
+    # charging 3 kW, no deficit), which is within the limit at the SOC the cuts leave; the
+    # second still the strategy's 20 kW electric point. The first keeps its engine point
+    # (before, it went back to the electric point scaled to the limit, half its force
+    # undelivered); the second is scaled by hand to 10/20 of its force.
+    from hevsize.evaluator.limits import Repair, _within_discharge
+    from hevsize.evaluator.points import OperatingPoints
+
+    force, chosen_w = np.array([1000.0, 1000.0]), np.array([20e3, 20e3])
+
+    def points(power: object, deficit: object, fuel: object) -> OperatingPoints:
+        arrays = {
+            "battery_power_w": np.asarray(power, dtype=float),
+            "deficit_force_n": np.asarray(deficit, dtype=float),
+            "fuel_rate_g_per_s": np.asarray(fuel, dtype=float),
+        }
+        return OperatingPoints(
+            {**arrays, "feasible": np.ones(arrays["fuel_rate_g_per_s"].size, bool)}
+        )
+
+    def rescale(rows: np.ndarray, scale: np.ndarray) -> OperatingPoints:
+        return points(chosen_w[rows] * scale, (1.0 - scale) * force[rows], np.zeros(rows.size))
+
+    def none_within(rows: np.ndarray, limit_w: np.ndarray) -> tuple[OperatingPoints, np.ndarray]:
+        zero = np.zeros(rows.size)
+        return points(zero, zero, zero), np.zeros(rows.size, dtype=bool)
+
+    def full(rows: np.ndarray, limit_w: np.ndarray) -> OperatingPoints:
+        return rescale(rows, np.ones(rows.size))
+
+    repair = Repair(rescale, full, none_within, rescale)
+    present = points([-3e3, 20e3], [0.0, 0.0], [2.0, 0.0])
+    rows, limit = np.array([0, 1]), np.array([10e3, 10e3])
+    out = _within_discharge(repair, present, rows, limit, np.zeros(2))
+    assert out["battery_power_w"][0] == -3e3 and out["fuel_rate_g_per_s"][0] == 2.0
+    assert out["deficit_force_n"][0] == 0.0
+    assert out["battery_power_w"][1] == pytest.approx(10e3, abs=1e-3)
+    assert out["deficit_force_n"][1] == pytest.approx(500.0, rel=1e-6)

@@ -463,9 +463,23 @@ def _within_discharge(
     the limit with no more deficit than the chosen point (a hybrid's engine takes over at
     the bottom of the window), else the chosen point at a wheel force scaled down
     (`_bisect_traction`), or the candidate drawing least scaled down where it, feasible,
-    delivers more (`Repair.rescale_least`)."""
+    delivers more (`Repair.rescale_least`). A step whose present point is within its limit
+    (flagged at the SOC of the trace, within the limit at the SOC the cuts leave) keeps
+    it, unless the chosen point scaled to the limit delivers more: before, it took the
+    chosen point scaled, so an engine point an earlier pass had given it went back to a cut
+    electric one (the test series car at s = 1 on US06 from SOC 0.33: 298 kJ unmet, now
+    228 kJ)."""
     scaled = _bisect_traction(repair.rescale, rows, limit_w, start_w)
-    over = np.flatnonzero(points["battery_power_w"][rows] + start_w > limit_w)
+    beyond = points["battery_power_w"][rows] + start_w > limit_w
+    # A step whose point (an earlier pass's repair: the engine carrying it) is within the
+    # limit keeps it, unless the chosen point scaled to the limit delivers more.
+    current = _rows_of(points, rows)
+    keep = np.flatnonzero(
+        ~beyond & (current["deficit_force_n"] <= scaled["deficit_force_n"] + 1e-9)
+    )
+    if keep.size:
+        scaled = _replace_rows(scaled, keep, _rows_of(current, keep))
+    over = np.flatnonzero(beyond)
     if not over.size:
         return scaled
     # The candidate drawing least, scaled to the limit, where it delivers more (a series
