@@ -299,6 +299,11 @@ def test_feasibility_is_judged_at_the_actual_soc_not_the_reference() -> None:
     assert np.all(st["feasible"][over])
 
 
+def _step_levels(levels: tuple[float, ...], k: int) -> np.ndarray:
+    """The repair's levels at step `k`: `levels` scaled by 1, 1.5 or 2 in turn."""
+    return np.asarray(levels) * (1.0 + 0.5 * (k % 3))
+
+
 def _charge_loop(
     pack: BatteryPack, power: np.ndarray, dt: np.ndarray, soc0: float, levels: tuple[float, ...]
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -306,10 +311,10 @@ def _charge_loop(
     than `max_charge_power_in_window_w` of its SOC takes the largest of `levels` within it
     (a discrete repair), and the SOC moves by coulomb counting."""
     soc, out = [soc0], []
-    for p, h in zip(power, dt, strict=True):
+    for k, (p, h) in enumerate(zip(power, dt, strict=True)):
         limit = float(pack.max_charge_power_in_window_w(soc[-1], h))
         if p < limit:
-            p = min(level for level in levels if level >= limit)
+            p = min(level for level in _step_levels(levels, k) if level >= limit)
         current, _ = pack.current_a(float(p), soc[-1])
         soc.append(float(pack.soc_step(soc[-1], current, h)))
         out.append(p)
@@ -322,7 +327,8 @@ def test_the_charge_limit_with_discrete_repairs_follows_the_soc_they_leave(
 ) -> None:
     # `limited_powers` with `settle`: 600 s of charging at 30 kW from 0.05 below the
     # top of the P2's window, every 7th second driving at 8 kW. A step over its limit
-    # takes the largest of 0, -2, -5, -10 kW within it, so the SOC it leaves depends on
+    # takes the largest of 0, -2, -5, -10 kW within it (scaled by 1, 1.5 or 2 from one
+    # step to the next, so a step's own levels must be looked up), so the SOC it leaves depends on
     # the SOC before it: the run at the top couples every step to the last. Checked
     # against the loop above (SOC to 1e-12); with 2 sweeps the window-by-window solution
     # (`_limited_windows`) does the work.
@@ -338,8 +344,8 @@ def test_the_charge_limit_with_discrete_repairs_follows_the_soc_they_leave(
     levels = (0.0, -2e3, -5e3, -10e3)
 
     def settle(steps: np.ndarray, limit_w: np.ndarray) -> np.ndarray:
-        grid = np.asarray(levels)
-        return np.asarray([grid[grid >= lim].min() for lim in limit_w])
+        grids = [_step_levels(levels, int(k)) for k in steps]
+        return np.asarray([g[g >= lim].min() for g, lim in zip(grids, limit_w, strict=True)])
 
     rows = np.arange(n)
     clipped, soc = bp.limited_powers(pack, power, dt, soc0, rows, side="charge", settle=settle)
@@ -433,3 +439,36 @@ def test_a_step_the_engine_already_carries_within_its_limit_keeps_its_point() ->
     assert out["deficit_force_n"][0] == 0.0
     assert out["battery_power_w"][1] == pytest.approx(10e3, abs=1e-3)
     assert out["deficit_force_n"][1] == pytest.approx(500.0, rel=1e-6)
+
+
+def test_a_full_pack_with_a_gear_hold_stays_full() -> None:
+    # The test P2 at a fixed s = 4 over HWFET charges to the top of its window (0.80).
+    # With a minimum time in gear of 2 s the repair over the charge limit prefers the
+    # gear in force; the fixed point took the candidate of any gear and assumed more
+    # charge than the repair then took, so the pack fell from the top and ended at 0.763.
+    # Now it ends at the top as without the hold.
+    from hevsize.evaluator import EcmsParams
+
+    veh = vehicle("p2")
+    pack = veh.battery
+    assert pack is not None
+    hwfet = load_cycle("hwfet")
+    for hold in (0.0, 2.0):
+        params = EcmsParams(equivalence_factor=4.0, min_gear_s=hold)
+        result = evaluate(veh, hwfet, strategy=params)
+        soc = np.asarray(result.steps["soc_frac"])
+        assert result.soc_in_window and result.battery_limit_steps == 0
+        assert soc[-1] >= pack.soc_max_frac - 0.002, hold
+
+
+def test_charge_sustaining_from_near_the_top_meets_its_band() -> None:
+    # The test P2 on UDDS started 0.005 below the top of its window: the correction passes
+    # of the charge-sustaining search on the actual trace (`run_ecms._CORRECTIONS`, 4)
+    # bring its NEC within SAE J1711's 1 % (it was 1.48 % with 2 passes, 4.19 % before
+    # the top of the window was a fixed point).
+    veh = vehicle("p2")
+    pack = veh.battery
+    assert pack is not None
+    result = evaluate(veh, UDDS, initial_soc_frac=pack.soc_max_frac - 0.005)
+    assert abs(result.nec_frac) <= 0.01 and result.diagnostics["converged"]
+    assert result.soc_in_window and result.battery_limit_steps == 0

@@ -35,7 +35,7 @@ and a step taken back to the strategy's point less):
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -77,16 +77,16 @@ class Repair:
     one.
     ``rescale_least(rows, scale)``: as ``rescale``, for the candidate drawing least from
     the battery at full wheel force (where an engine carries most of the step).
-    ``charge_levels(rows)``: for steps `rows` (sorted), ``levels(steps, limit_w)``, the
-    battery power of the candidate ``within_charge`` takes at ``limit_w`` (without a hold's
-    preferences; NaN where none is within it), or None where a repair has no candidates.
+    ``charge_levels(rows, limit_w)``: the battery power of the candidate ``within_charge``
+    takes there (the same pick, hold preferences included; NaN for a step in no candidate
+    set), or None where a repair has no candidates of its own.
     """
 
     rescale: Callable[[IntArray, FloatArray], OperatingPoints]
     within_charge: Callable[[IntArray, FloatArray], OperatingPoints]
     within_discharge: Callable[[IntArray, FloatArray], tuple[OperatingPoints, BoolArray]]
     rescale_least: Callable[[IntArray, FloatArray], OperatingPoints]
-    charge_levels: Callable[[IntArray], Levels] | None = None
+    charge_levels: Levels | None = None
 
 
 #: ``levels(steps, limit_w)``: the battery power [W] a step takes at a charge limit.
@@ -346,8 +346,8 @@ def _repair_passes(
         # The steps over a charge limit, held to it at the SOC their repairs leave them,
         # with the regenerating steps from their own points (one fixed point,
         # `_charge_limits`): only those over it there are repaired, the braking steps cut
-        # to it (the others back to their own points, as the next pass's
-        # `_braking_at_actual_limits` would take them).
+        # to it (the next pass's `_braking_at_actual_limits` takes the others back to
+        # their own points).
         # (A braking step that draws, its accessories over regeneration, is over only at
         # the bottom of the window, which no cut of its regeneration mends.)
         own_regen = original["battery_power_w"][regen] + start_w[regen]
@@ -366,11 +366,7 @@ def _repair_passes(
         charge_lo = over_charge - start_w
         binds = np.isfinite(over_charge)
         braking = np.flatnonzero(binds & (mode == Mode.braking))
-        freed = regen[~binds[regen] & (power[regen] > own_regen)]
         changed = False
-        if freed.size:
-            points = _replace_rows(points, freed, _rows_of(original, freed))
-            changed = True
         if braking.size:
             s = steps.subset(braking, column=False)
             new = braking_block(pt, s, charge_lo[braking], points["engine_on"][braking])
@@ -532,7 +528,7 @@ def _charge_limits(
     soc0: float,
     rows: IntArray,
     start_w: FloatArray,
-    levels: Callable[[IntArray], Levels] | None,
+    levels: Levels | None,
     discrete: BoolArray,
 ) -> FloatArray:
     """Per step, the charge limit [W, terminal] of the steps of `rows` that are over it at
@@ -555,9 +551,8 @@ def _charge_limits(
     if not rows.size:
         return out
     settle = None
-    table = rows[discrete[rows]]
-    if levels is not None and table.size:
-        own = levels(table)
+    if levels is not None and np.any(discrete[rows]):
+        level_of = levels
 
         def settle(at: IntArray, limit_w: FloatArray) -> FloatArray:
             """The chosen candidate's terminal power at the limit `limit_w` of steps `at`
@@ -566,7 +561,7 @@ def _charge_limits(
             pick = discrete[at]
             if np.any(pick):
                 k = at[pick]
-                w = own(k, taken[pick] - start_w[k]) + start_w[k]
+                w = level_of(k, taken[pick] - start_w[k]) + start_w[k]
                 taken[pick] = np.where(np.isnan(w), taken[pick], w)
             return taken
 
@@ -678,10 +673,11 @@ def candidate_rescale(
                 least.append(np.where(np.any(usable, axis=1), np.argmin(power, axis=1), k))
         return rescaled(rows, scale, least)
 
-    def within(
+    def picks(
         rows: IntArray, limit_w: FloatArray, charge: bool
-    ) -> tuple[OperatingPoints, BoolArray]:
-        parts, found_any = [], np.zeros(rows.size, dtype=bool)
+    ) -> Iterator[tuple[CandidateSet, IntArray, IntArray, IntArray, BoolArray]]:
+        """Per candidate set: the positions in `rows` of its steps, their rows in the set,
+        the candidate picked within the limit and whether there is one."""
         for c, chosen in zip(sets, choices, strict=True):
             if not c.index.size:
                 continue
@@ -726,7 +722,14 @@ def candidate_rescale(
             spent = power - limit if charge else c.fuel_power_w[local]
             cost = spent + pen
             k = np.argmin(np.where(ok, cost, np.inf), axis=1)
-            found_any[inside] = np.any(ok, axis=1)
+            yield c, inside, local, k, np.any(ok, axis=1)
+
+    def within(
+        rows: IntArray, limit_w: FloatArray, charge: bool
+    ) -> tuple[OperatingPoints, BoolArray]:
+        parts, found_any = [], np.zeros(rows.size, dtype=bool)
+        for c, inside, local, k, found in picks(rows, limit_w, charge):
+            found_any[inside] = found
             parts.append((inside, c.points.take(k, rows=local)))
         return scatter_points((rows.size,), parts), found_any
 
@@ -736,40 +739,12 @@ def candidate_rescale(
     def within_discharge(rows: IntArray, limit_w: FloatArray) -> tuple[OperatingPoints, BoolArray]:
         return within(rows, limit_w, False)
 
-    def charge_levels(rows: IntArray) -> Levels:
-        # Per step, the candidates sorted by battery power, and for each position the power
-        # of the least-cost (closest to the limit, deficit penalised) candidate at or after
-        # it: a limit picks the first position at or above it.
-        width = max((c.fuel_power_w.shape[1] for c in sets if c.index.size), default=1)
-        power = np.full((rows.size, width), np.inf)
-        cost = np.full((rows.size, width), np.inf)
-        for c in sets:
-            if not c.index.size:
-                continue
-            pos = np.minimum(np.searchsorted(c.index, rows), c.index.size - 1)
-            inside = np.flatnonzero(c.index[pos] == rows)
-            local = pos[inside]
-            p = c.points["battery_power_w"][local]
-            ok = (c.points["feasible"][local] | (p < 0.0)) & (c.penalty_w[local] < 1e11)
-            power[inside, : p.shape[1]] = p
-            cost[inside, : p.shape[1]] = np.where(ok, p + c.penalty_w[local], np.inf)
-        order = np.argsort(power, axis=1, kind="stable")
-        power = np.take_along_axis(power, order, axis=1)
-        cost = np.take_along_axis(cost, order, axis=1)
-        least = np.minimum.accumulate(cost[:, ::-1], axis=1)[:, ::-1]
-        at = np.where((cost == least) & np.isfinite(cost), np.arange(width), width)
-        best = np.minimum.accumulate(at[:, ::-1], axis=1)[:, ::-1]
-        padded = np.concatenate((power, np.full((rows.size, 1), np.nan)), axis=1)
-        best_w = np.take_along_axis(
-            padded, np.concatenate((best, np.full((rows.size, 1), width)), axis=1), axis=1
-        )
-
-        def levels(steps: IntArray, limit_w: FloatArray) -> FloatArray:
-            i = np.searchsorted(rows, steps)
-            first = np.sum(power[i] < np.asarray(limit_w)[:, np.newaxis], axis=1)
-            return np.asarray(best_w[i, first])
-
-        return levels
+    def charge_levels(rows: IntArray, limit_w: FloatArray) -> FloatArray:
+        # The battery power of `within_charge`'s pick, without building its points.
+        out = np.full(rows.size, np.nan)
+        for c, inside, local, k, _ in picks(rows, np.asarray(limit_w, dtype=float), True):
+            out[inside] = c.points["battery_power_w"][local, k]
+        return out
 
     return Repair(rescale, within_charge, within_discharge, rescale_least, charge_levels)
 
