@@ -400,16 +400,20 @@ def test_a_full_pack_does_not_stop_the_engine_for_the_rest_of_the_cycle() -> Non
 
 
 def test_a_step_the_engine_already_carries_within_its_limit_keeps_its_point() -> None:
-    # `limits._within_discharge` on two traction steps over their 10 kW discharge limit on
-    # the trace: the first already carried by the engine (an earlier pass's repair:
-    # charging 3 kW, no deficit), which is within the limit at the SOC the cuts leave; the
-    # second still the strategy's 20 kW electric point. The first keeps its engine point
-    # (before, it went back to the electric point scaled to the limit, half its force
-    # undelivered); the second is scaled by hand to 10/20 of its force.
+    # `limits._within_discharge` on four traction steps flagged over their 10 kW discharge
+    # limit on the trace, the strategy's chosen points drawing 20, 20, 20 and 8 kW:
+    # 0. carried by the engine (an earlier pass's repair: charging 3 kW, no deficit), within
+    #    the limit at the SOC the cuts leave: it keeps that point (before, it went back to
+    #    the chosen point scaled to the limit, half its force undelivered);
+    # 1. still the chosen point: scaled by hand to 10/20 of its force;
+    # 2. a point within the limit that delivers less (800 N short) than the chosen point
+    #    scaled (500 N short): the scaled point;
+    # 3. an engine point delivering in full where the chosen point (8 kW) now fits the
+    #    limit in full too: the strategy's own point.
     from hevsize.evaluator.limits import Repair, _within_discharge
     from hevsize.evaluator.points import OperatingPoints
 
-    force, chosen_w = np.array([1000.0, 1000.0]), np.array([20e3, 20e3])
+    force, chosen_w = np.full(4, 1000.0), np.array([20e3, 20e3, 20e3, 8e3])
 
     def points(power: object, deficit: object, fuel: object) -> OperatingPoints:
         arrays = {
@@ -417,9 +421,8 @@ def test_a_step_the_engine_already_carries_within_its_limit_keeps_its_point() ->
             "deficit_force_n": np.asarray(deficit, dtype=float),
             "fuel_rate_g_per_s": np.asarray(fuel, dtype=float),
         }
-        return OperatingPoints(
-            {**arrays, "feasible": np.ones(arrays["fuel_rate_g_per_s"].size, bool)}
-        )
+        n = arrays["fuel_rate_g_per_s"].size
+        return OperatingPoints({**arrays, "feasible": np.ones(n, bool)})
 
     def rescale(rows: np.ndarray, scale: np.ndarray) -> OperatingPoints:
         return points(chosen_w[rows] * scale, (1.0 - scale) * force[rows], np.zeros(rows.size))
@@ -432,13 +435,15 @@ def test_a_step_the_engine_already_carries_within_its_limit_keeps_its_point() ->
         return rescale(rows, np.ones(rows.size))
 
     repair = Repair(rescale, full, none_within, rescale)
-    present = points([-3e3, 20e3], [0.0, 0.0], [2.0, 0.0])
-    rows, limit = np.array([0, 1]), np.array([10e3, 10e3])
-    out = _within_discharge(repair, present, rows, limit, np.zeros(2))
+    present = points([-3e3, 20e3, -1e3, -3e3], [0.0, 0.0, 800.0, 0.0], [2.0, 0.0, 1.0, 2.0])
+    rows, limit = np.arange(4), np.full(4, 10e3)
+    out = _within_discharge(repair, present, rows, limit, np.zeros(4))
     assert out["battery_power_w"][0] == -3e3 and out["fuel_rate_g_per_s"][0] == 2.0
     assert out["deficit_force_n"][0] == 0.0
-    assert out["battery_power_w"][1] == pytest.approx(10e3, abs=1e-3)
-    assert out["deficit_force_n"][1] == pytest.approx(500.0, rel=1e-6)
+    for k in (1, 2):
+        assert out["battery_power_w"][k] == pytest.approx(10e3, abs=1e-3)
+        assert out["deficit_force_n"][k] == pytest.approx(500.0, rel=1e-6)
+    assert out["battery_power_w"][3] == 8e3 and out["deficit_force_n"][3] == 0.0
 
 
 def test_a_full_pack_with_a_gear_hold_stays_full() -> None:

@@ -461,18 +461,19 @@ def _within_discharge(
     (`_bisect_traction`), or the candidate drawing least scaled down where it, feasible,
     delivers more (`Repair.rescale_least`). A step whose present point is within its limit
     (flagged at the SOC of the trace, within the limit at the SOC the cuts leave) keeps
-    it, unless the chosen point scaled to the limit delivers more: before, it took the
+    it where the chosen point scaled to the limit delivers less: before, it took the
     chosen point scaled, so an engine point an earlier pass had given it went back to a cut
     electric one (the test series car at s = 1 on US06 from SOC 0.33: 298 kJ unmet, now
-    228 kJ)."""
+    228 kJ). Where both deliver as much, the chosen point: kept on a tie, the rules'
+    repairs kept points drawing more than it and drained the pack (48 V hybrid, HWFET from
+    the bottom: SOC 0.70 -> 0.47 at the end)."""
     scaled = _bisect_traction(repair.rescale, rows, limit_w, start_w)
     beyond = points["battery_power_w"][rows] + start_w > limit_w
     # A step whose point (an earlier pass's repair: the engine carrying it) is within the
-    # limit keeps it, unless the chosen point scaled to the limit delivers more.
+    # limit keeps it where the chosen point scaled to the limit delivers less; where both
+    # deliver as much, the strategy's own point (the rules' fresh candidate drawing less).
     current = _rows_of(points, rows)
-    keep = np.flatnonzero(
-        ~beyond & (current["deficit_force_n"] <= scaled["deficit_force_n"] + 1e-9)
-    )
+    keep = np.flatnonzero(~beyond & (current["deficit_force_n"] < scaled["deficit_force_n"] - 1e-9))
     if keep.size:
         scaled = _replace_rows(scaled, keep, _rows_of(current, keep))
     over = np.flatnonzero(beyond)
