@@ -328,10 +328,10 @@ def test_the_charge_limit_with_discrete_repairs_follows_the_soc_they_leave(
     # `limited_powers` with `settle`: 600 s of charging at 30 kW from 0.05 below the
     # top of the P2's window, every 7th second driving at 8 kW. A step over its limit
     # takes the largest of 0, -2, -5, -10 kW within it (scaled by 1, 1.5 or 2 from one
-    # step to the next, so a step's own levels must be looked up), so the SOC it leaves depends on
-    # the SOC before it: the run at the top couples every step to the last. Checked
-    # against the loop above (SOC to 1e-12); with 2 sweeps the window-by-window solution
-    # (`_limited_windows`) does the work.
+    # step to the next, so a step's own levels must be looked up), so the SOC it leaves
+    # depends on the SOC before it: the run at the top couples every step to the last.
+    # Checked against the loop above (SOC to 1e-12); with 2 sweeps the window-by-window
+    # solution (`_limited_windows`) does the work.
     import hevsize.evaluator.battery_path as bp
 
     monkeypatch.setattr(bp, "_MAX_SWEEPS", sweeps)
@@ -353,8 +353,7 @@ def test_the_charge_limit_with_discrete_repairs_follows_the_soc_they_leave(
     assert np.max(np.abs(soc - hand_soc)) <= 1e-12
     np.testing.assert_allclose(clipped, hand_power, rtol=0, atol=1e-6)
     # The run reaches the top and stays near it: the repairs keep charging what they can
-    # (245 of the 514 charging steps still charge; with the limit taken as 0 once the SOC
-    # had passed the top, none after it would).
+    # (222 of the 515 charging steps still charge, measured).
     assert soc.max() <= pack.soc_max_frac + 1e-12
     assert soc[-1] >= pack.soc_max_frac - 0.01
     assert np.sum(clipped[power < 0] < 0.0) > 200

@@ -26,7 +26,7 @@ from hevsize.evaluator.recurrence import soc_recurrence
 #: Picard sweeps of the SOC fixed point before falling back to the explicit time loop
 #: (`battery_trace`) or to windows of steps (`limited_powers`, `_limited_windows`).
 _MAX_SWEEPS = 40
-#: Steps per window of `_limited_windows`, and its sweeps over the rest of the cycle.
+#: Steps per window of `_limited_windows`.
 _WINDOW = 32
 #: SOC a charging step may end above the top of the window, or a discharging step below
 #: its bottom (rounding) [-].

@@ -464,7 +464,7 @@ def _within_discharge(
     it where the chosen point scaled to the limit delivers less: before, it took the
     chosen point scaled, so an engine point an earlier pass had given it went back to a cut
     electric one (the test series car at s = 1 on US06 from SOC 0.33: 298 kJ unmet, now
-    228 kJ). Where both deliver as much, the chosen point: kept on a tie, the rules'
+    252 kJ). Where both deliver as much, the chosen point: kept on a tie, the rules'
     repairs kept points drawing more than it and drained the pack (48 V hybrid, HWFET from
     the bottom: SOC 0.70 -> 0.47 at the end)."""
     scaled = _bisect_traction(repair.rescale, rows, limit_w, start_w)
@@ -677,8 +677,9 @@ def candidate_rescale(
     def picks(
         rows: IntArray, limit_w: FloatArray, charge: bool
     ) -> Iterator[tuple[CandidateSet, IntArray, IntArray, IntArray, BoolArray]]:
-        """Per candidate set: the positions in `rows` of its steps, their rows in the set,
-        the candidate picked within the limit and whether there is one."""
+        """Per candidate set: the set, the positions in `rows` of its steps, their rows in
+        the set, the candidate picked within the limit (the first where none is) and
+        whether there is one."""
         for c, chosen in zip(sets, choices, strict=True):
             if not c.index.size:
                 continue
