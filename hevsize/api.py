@@ -135,11 +135,15 @@ def load_vehicle(spec_path: str | Path) -> Vehicle:
 
 
 def cycle_result_row(result: CycleResult) -> dict[str, Any]:
-    """One evaluated cycle as a report record (L/100 km, Wh/km, %, kWh)."""
+    """One evaluated cycle as a report record (L/100 km, Wh/km, %, kWh); the strategy
+    with the minimum engine times and time in gear it held, as the design report shows it
+    (`hevsize.report.tables.strategy_label`)."""
+    from hevsize.report.tables import strategy_label
+
     km = result.distance_m / units.KM_TO_M
     return {
         "cycle": result.cycle_name,
-        "strategy": result.strategy,
+        "strategy": strategy_label(result),
         "distance_km": km,
         "fuel_l_per_100km": result.fuel_l_per_100km,
         "fuel_soc_corrected_l_per_100km": result.fuel_soc_corrected_l_per_100km,

@@ -252,9 +252,11 @@ def test_evaluate_takes_the_energy_management_of_the_vehicle_file(tmp_path: Path
     spec.write_text(text + "energy_management: {strategy: rule_based, min_engine_on_s: 8}\n")
     args = ["evaluate", str(spec), "-c", "us06", "--format", "json"]
     row = json.loads(runner.invoke(app, args).stdout)[0]
-    assert row["strategy"] == "rule_based"
+    # (the rules' own minimum off-time, 3 s, where the file sets only the on-time)
+    assert row["strategy"] == "rule_based, engine on >= 8 s, off >= 3 s"
     over = json.loads(runner.invoke(app, [*args, "--strategy", "ecms"]).stdout)[0]
-    assert over["strategy"] == "ecms" and over["engine_on_min_on_time_pct"] > 0.0
+    assert over["strategy"] == "ecms, engine on >= 8 s, off >= 0 s"
+    assert over["engine_on_min_on_time_pct"] > 0.0
     spec.write_text(text + "energy_management: {min_engine_off_s: -2}\n")
     bad = runner.invoke(app, ["evaluate", str(spec)])
     assert bad.exit_code == 2 and "energy_management.min_engine_off_s" in bad.stderr
@@ -307,7 +309,7 @@ def test_rule_is_an_alias_of_the_rule_based_strategy() -> None:
         assert result.exit_code == 0, result.output
         rows[name] = json.loads(result.stdout)[0]
     assert rows["rule"] == rows["rule_based"]
-    assert rows["rule"]["strategy"] == "rule_based"
+    assert rows["rule"]["strategy"] == "rule_based, engine on >= 5 s, off >= 3 s"
 
 
 @pytest.mark.parametrize(("kind", "field"), [("vehicle", "architecture"), ("targets", "targets")])
