@@ -350,9 +350,8 @@ def _repair_passes(
         # their own points).
         # (A braking step that draws, its accessories over regeneration, is over only at
         # the bottom of the window, which no cut of its regeneration mends.)
-        own_regen = original["battery_power_w"][regen] + start_w[regen]
         fixed_power = power.copy()
-        fixed_power[regen] = own_regen
+        fixed_power[regen] = original["battery_power_w"][regen] + start_w[regen]
         over_charge = _charge_limits(
             pack,
             steps,
@@ -366,6 +365,8 @@ def _repair_passes(
         charge_lo = over_charge - start_w
         binds = np.isfinite(over_charge)
         braking = np.flatnonzero(binds & (mode == Mode.braking))
+        # (Those already at that limit, as `_braking_at_actual_limits` left them, stay.)
+        braking = braking[np.abs(power[braking] - over_charge[braking]) > _AT_LIMIT_W]
         changed = False
         if braking.size:
             s = steps.subset(braking, column=False)
@@ -424,6 +425,9 @@ def _rows_of(points: OperatingPoints, rows: IntArray) -> OperatingPoints:
     )
 
 
+#: A braking step within this of its charge limit [W] is at it (not rebuilt): well above
+#: the braking cut's resolution (`braking._BISECTION_STEPS`), well below any regeneration.
+_AT_LIMIT_W = 1e-6
 #: Headroom under the discharge limit that marks a step cut at it as cut too far [W]: well
 #: above the bisection's resolution (`_BISECTION_STEPS`, ~1e-7 W on a 100 kW step), well
 #: below any demand worth restoring.
@@ -472,10 +476,10 @@ def _within_discharge(
     # A step whose point (an earlier pass's repair: the engine carrying it) is within the
     # limit keeps it where the chosen point scaled to the limit delivers less; where both
     # deliver as much, the strategy's own point (the rules' fresh candidate drawing less).
-    current = _rows_of(points, rows)
-    keep = np.flatnonzero(~beyond & (current["deficit_force_n"] < scaled["deficit_force_n"] - 1e-9))
+    deficit = np.broadcast_to(points["deficit_force_n"], points.shape)[rows]
+    keep = np.flatnonzero(~beyond & (deficit < scaled["deficit_force_n"] - 1e-9))
     if keep.size:
-        scaled = _replace_rows(scaled, keep, _rows_of(current, keep))
+        scaled = _replace_rows(scaled, keep, _rows_of(points, rows[keep]))
     over = np.flatnonzero(beyond)
     if not over.size:
         return scaled
