@@ -4,6 +4,7 @@ SOC, the coulombic loss in the audit, regeneration that would cost energy."""
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -310,33 +311,57 @@ def _charge_loop(
     """The top-of-window charge limit by hand, one step at a time: a step charging more
     than `max_charge_power_in_window_w` of its SOC takes the largest of `levels` within it
     (a discrete repair), and the SOC moves by coulomb counting."""
+
+    def held(k: int, p: float, soc: float, h: float) -> float:
+        limit = float(pack.max_charge_power_in_window_w(soc, h))
+        return min(lv for lv in _step_levels(levels, k) if lv >= limit) if p < limit else p
+
+    return _coulomb_loop(pack, power, dt, soc0, held)
+
+
+def _coulomb_loop(
+    pack: BatteryPack,
+    power: np.ndarray,
+    dt: np.ndarray,
+    soc0: float,
+    held: Callable[[int, float, float, float], float],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Step `k`'s power ``held(k, P_k, SOC_k, dt_k)`` at the SOC the steps before it leave
+    it, the SOC moved by coulomb counting (`BatteryPack.current_a`, `soc_step`): the
+    powers and the SOC trace."""
     soc, out = [soc0], []
     for k, (p, h) in enumerate(zip(power, dt, strict=True)):
-        limit = float(pack.max_charge_power_in_window_w(soc[-1], h))
-        if p < limit:
-            p = min(level for level in _step_levels(levels, k) if level >= limit)
-        current, _ = pack.current_a(float(p), soc[-1])
+        p = held(k, float(p), soc[-1], float(h))
+        current, _ = pack.current_a(p, soc[-1])
         soc.append(float(pack.soc_step(soc[-1], current, h)))
         out.append(p)
     return np.asarray(out), np.asarray(soc)
 
 
-@pytest.mark.parametrize("sweeps", [40, 2])
+@pytest.fixture(params=[40, 2])
+def swept_pack(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> BatteryPack:
+    """The test P2's pack, with `battery_path._MAX_SWEEPS` at 40 or at 2 (then the
+    window-by-window solution, `_limited_windows`, does the work)."""
+    import hevsize.evaluator.battery_path as bp
+
+    monkeypatch.setattr(bp, "_MAX_SWEEPS", request.param)
+    pack = vehicle("p2").battery
+    assert pack is not None
+    return pack
+
+
 def test_the_charge_limit_with_discrete_repairs_follows_the_soc_they_leave(
-    sweeps: int, monkeypatch: pytest.MonkeyPatch
+    swept_pack: BatteryPack,
 ) -> None:
     # `limited_powers` with `settle`: 600 s of charging at 30 kW from 0.05 below the
     # top of the P2's window, every 7th second driving at 8 kW. A step over its limit
     # takes the largest of 0, -2, -5, -10 kW within it (scaled by 1, 1.5 or 2 from one
     # step to the next, so a step's own levels must be looked up), so the SOC it leaves
     # depends on the SOC before it: the run at the top couples every step to the last.
-    # Checked against the loop above (SOC to 1e-12); with 2 sweeps the window-by-window
-    # solution (`_limited_windows`) does the work.
+    # Checked against the loop above (SOC to 1e-12), with 40 sweeps and with 2.
     import hevsize.evaluator.battery_path as bp
 
-    monkeypatch.setattr(bp, "_MAX_SWEEPS", sweeps)
-    pack = vehicle("p2").battery
-    assert pack is not None
+    pack = swept_pack
     n = 600
     power = np.where(np.arange(n) % 7 == 6, 8e3, -30e3)
     dt = np.ones(n)
@@ -357,6 +382,136 @@ def test_the_charge_limit_with_discrete_repairs_follows_the_soc_they_leave(
     assert soc.max() <= pack.soc_max_frac + 1e-12
     assert soc[-1] >= pack.soc_max_frac - 0.01
     assert np.sum(clipped[power < 0] < 0.0) > 200
+
+
+def _discharge_loop(
+    pack: BatteryPack,
+    power: np.ndarray,
+    dt: np.ndarray,
+    soc0: float,
+    levels: tuple[float, ...],
+    regen: np.ndarray,
+    scaled: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The bottom-of-window discharge limit by hand, one step at a time: a regenerating
+    step (`regen`) is held to `max_charge_power_in_window_w` of its SOC; any other step
+    drawing more than `max_discharge_power_in_window_w` takes the largest of its `levels`
+    within it (a discrete repair), or, on the steps of `scaled` or where no level is
+    within, the limit itself; the SOC moves by coulomb counting."""
+
+    def held(k: int, p: float, soc: float, h: float) -> float:
+        if regen[k]:
+            return max(p, float(pack.max_charge_power_in_window_w(soc, h)))
+        limit = float(pack.max_discharge_power_in_window_w(soc, h))
+        if p <= limit:
+            return p
+        within = [level for level in _step_levels(levels, k) if level <= limit]
+        return max(within) if within and not scaled[k] else limit
+
+    return _coulomb_loop(pack, power, dt, soc0, held)
+
+
+def test_the_discharge_limit_with_discrete_repairs_follows_the_soc_they_leave(
+    swept_pack: BatteryPack,
+) -> None:
+    # `limited_powers` on the discharge side with `settle` and `charge_rows`, the mirror
+    # of the test above: 600 s drawing 30 kW from 0.05 above the bottom of the P2's
+    # window, every 7th second regenerating 1 MW (held to the charge limit in the same
+    # fixed point). A step over its limit takes the largest of 5, 2, 0, -3 kW within it
+    # (scaled by 1, 1.5 or 2 from one step to the next: an engine taking over, charging
+    # what its level gives), every 11th step the limit itself (a step scaled to it: NaN
+    # from `settle`). At the bottom each step's limit depends on what the one before
+    # left. Checked against the loop above (SOC to 1e-12), with 40 sweeps and with 2.
+    import hevsize.evaluator.battery_path as bp
+
+    pack = swept_pack
+    n = 600
+    k = np.arange(n)
+    regen = k % 7 == 6
+    scaled = k % 11 == 10
+    power = np.where(regen, -1e6, 30e3)
+    dt = np.ones(n)
+    soc0 = pack.soc_min_frac + 0.05
+    levels = (5e3, 2e3, 0.0, -3e3)
+
+    def settle(steps: np.ndarray, limit_w: np.ndarray) -> np.ndarray:
+        out = []
+        for j, lim in zip(steps, limit_w, strict=True):
+            grid = _step_levels(levels, int(j))
+            out.append(np.nan if scaled[j] else grid[grid <= lim].max())
+        return np.asarray(out)
+
+    rows = np.flatnonzero(~regen)
+    clipped, soc = bp.limited_powers(
+        pack,
+        power,
+        dt,
+        soc0,
+        rows,
+        side="discharge",
+        settle=settle,
+        charge_rows=np.flatnonzero(regen),
+    )
+    hand_power, hand_soc = _discharge_loop(pack, power, dt, soc0, levels, regen, scaled)
+    assert np.max(np.abs(soc - hand_soc)) <= 1e-12
+    np.testing.assert_allclose(clipped, hand_power, rtol=0, atol=1e-6)
+    # The run reaches the bottom and stays at it, never below: most drawing steps are
+    # repaired (505 of the 515, measured).
+    assert soc.min() >= pack.soc_min_frac - 1e-12 and soc[-1] <= pack.soc_min_frac + 0.005
+    assert np.sum(clipped[~regen] < 30e3 - 1.0) > 400
+
+
+def test_a_hybrid_at_the_bottom_repairs_only_the_steps_its_choice_cannot_serve() -> None:
+    # The test series car at a fixed s = 2 over WLTC 3b from SOC 0.32: its choices drain
+    # the pack, which reaches the bottom of its window (0.30) within 2 minutes. Before,
+    # which steps were over the discharge limit was read off the trace of the choices,
+    # which falls on below the bottom: every drawing step after that was over, and each
+    # took an engine point charging the pack. The generator started on 1016 steps, on
+    # 1014 of them where the choice was within the limit of the SOC the run had there, and
+    # the pack ended at SOC 0.71. Now a step is repaired only where its choice exceeds the
+    # limit of the SOC the repaired steps before it leave it (the causal repair): checked
+    # here on every step the limits changed, and the pack ends at the bottom.
+    from hevsize.evaluator import EcmsParams
+    from hevsize.evaluator.assemble import chosen_points
+    from hevsize.evaluator.candidates import CandidateGrid, candidate_sets
+    from hevsize.evaluator.ecms import choose
+
+    veh = vehicle("series")
+    pack = veh.battery
+    assert pack is not None
+    wltc = load_cycle("wltc3b")
+    result = evaluate(veh, wltc, strategy=EcmsParams(equivalence_factor=2.0), initial_soc_frac=0.32)
+    st = {name: np.asarray(v) for name, v in result.steps.items()}
+    assert result.soc_in_window and result.battery_limit_steps == 0
+    assert abs(result.audit.relative_residual) <= 1e-9
+    assert result.soc_final_frac <= pack.soc_min_frac + 0.01
+    steps = cycle_steps(veh, wltc)
+    sets = candidate_sets(Powertrain(veh), steps, CandidateGrid(), pack.mid_window_soc_frac)
+    chosen = chosen_points(sets, choose(sets, np.full(steps.n_steps, 2.0)), steps.n_steps)
+    own = np.broadcast_to(chosen["battery_power_w"], (steps.n_steps,))
+    changed = (np.abs(st["battery_power_w"] - own) > 1e-6) & (own > 0.0)
+    assert changed.sum() > 500
+    # (`soc_frac` is the SOC at the start of each step.)
+    limit = pack.max_discharge_power_in_window_w(st["soc_frac"], st["dt_s"])
+    assert np.all(own[changed] > limit[changed] - 1e-6)
+
+
+@pytest.mark.parametrize(
+    ("arch", "cycle", "soc0"), [("series", "wltc3b", 0.32), ("p2", "wltc3b", 0.35)]
+)
+def test_charge_sustaining_from_near_the_bottom_meets_its_band(
+    arch: str, cycle: str, soc0: float
+) -> None:
+    # Charge-sustaining ECMS started 0.02 and 0.05 above the bottom of the window. The
+    # series car's NEC was -9.5 % (SOC 0.32 -> 0.79): the repairs at the bottom charged the
+    # pack (the test above), the more so the lower the search set s, and the correction
+    # passes ran away. The P2's run met the band, but its trace touched the bottom to
+    # within rounding and the window guard redid it (NEC -3.0 %). Now both are within 1 %.
+    veh = vehicle(arch)
+    result = evaluate(veh, load_cycle(cycle), initial_soc_frac=soc0)
+    assert abs(result.nec_frac) <= 0.01
+    assert result.diagnostics["converged"] and not result.diagnostics["window_guard"]
+    assert result.soc_in_window and abs(result.audit.relative_residual) <= 1e-9
 
 
 def test_a_full_pack_does_not_stop_the_engine_for_the_rest_of_the_cycle() -> None:
@@ -408,11 +563,15 @@ def test_a_step_the_engine_already_carries_within_its_limit_keeps_its_point() ->
     # 2. a point within the limit that delivers less (800 N short) than the chosen point
     #    scaled (500 N short): the scaled point;
     # 3. an engine point delivering in full where the chosen point (8 kW) now fits the
-    #    limit in full too: the strategy's own point.
+    #    limit in full too: the strategy's own point;
+    # 4. a point over the limit (20 kW, an earlier pass's) where the chosen point (8 kW)
+    #    fits it and another candidate (charging 2 kW, less fuel) does too: the chosen
+    #    point (before, that other candidate: the repair replaced a choice within the
+    #    limit, which the fixed point of `_traction_limits` does not predict).
     from hevsize.evaluator.limits import Repair, _within_discharge
     from hevsize.evaluator.points import OperatingPoints
 
-    force, chosen_w = np.full(4, 1000.0), np.array([20e3, 20e3, 20e3, 8e3])
+    force, chosen_w = np.full(5, 1000.0), np.array([20e3, 20e3, 20e3, 8e3, 8e3])
 
     def points(power: object, deficit: object, fuel: object) -> OperatingPoints:
         arrays = {
@@ -427,22 +586,26 @@ def test_a_step_the_engine_already_carries_within_its_limit_keeps_its_point() ->
         return points(chosen_w[rows] * scale, (1.0 - scale) * force[rows], np.zeros(rows.size))
 
     def none_within(rows: np.ndarray, limit_w: np.ndarray) -> tuple[OperatingPoints, np.ndarray]:
-        zero = np.zeros(rows.size)
-        return points(zero, zero, zero), np.zeros(rows.size, dtype=bool)
+        # (Step 4 alone has another candidate within the limit.)
+        zero, other = np.zeros(rows.size), rows == 4
+        return points(np.where(other, -2e3, 0.0), zero, np.where(other, 0.5, 0.0)), other
 
     def full(rows: np.ndarray, limit_w: np.ndarray) -> OperatingPoints:
         return rescale(rows, np.ones(rows.size))
 
     repair = Repair(rescale, full, none_within, rescale)
-    present = points([-3e3, 20e3, -1e3, -3e3], [0.0, 0.0, 800.0, 0.0], [2.0, 0.0, 1.0, 2.0])
-    rows, limit = np.arange(4), np.full(4, 10e3)
-    out = _within_discharge(repair, present, rows, limit, np.zeros(4))
+    present = points(
+        [-3e3, 20e3, -1e3, -3e3, 20e3], [0.0, 0.0, 800.0, 0.0, 0.0], [2.0, 0.0, 1.0, 2.0, 0.0]
+    )
+    rows, limit = np.arange(5), np.full(5, 10e3)
+    out = _within_discharge(repair, present, rows, limit, np.zeros(5))
     assert out["battery_power_w"][0] == -3e3 and out["fuel_rate_g_per_s"][0] == 2.0
     assert out["deficit_force_n"][0] == 0.0
     for k in (1, 2):
         assert out["battery_power_w"][k] == pytest.approx(10e3, abs=1e-3)
         assert out["deficit_force_n"][k] == pytest.approx(500.0, rel=1e-6)
-    assert out["battery_power_w"][3] == 8e3 and out["deficit_force_n"][3] == 0.0
+    for k in (3, 4):
+        assert out["battery_power_w"][k] == 8e3 and out["deficit_force_n"][k] == 0.0
 
 
 def test_a_full_pack_with_a_gear_hold_stays_full() -> None:

@@ -232,8 +232,8 @@ def limited_powers(
     rows: NDArray[np.intp] | None = None,
     *,
     side: str = "charge",
-    floor_w: FloatArray | None = None,
     settle: Callable[[NDArray[np.intp], FloatArray], FloatArray] | None = None,
+    charge_rows: NDArray[np.intp] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Terminal powers held within the pack's limits at their own actual SOC, and that SOC
     trace (``steps + 1`` values).
@@ -245,23 +245,25 @@ def limited_powers(
     of the cycle window by window (`_limited_windows`). With `rows`, only those steps are
     clipped, and only on one `side`:
     ``"charge"`` (braking steps, `hevsize.evaluator.limits`) or ``"discharge"`` (traction
-    steps), the latter no lower than `floor_w` per row where given (the power a step draws
-    at zero wheel force: its accessories, which the cut cannot shed).
+    steps).
 
-    With `settle` (charge side), a step whose clip binds takes ``settle(steps, limit)``
-    instead of the limit itself: the power of the point a discrete repair would choose
-    there (at or above the limit), so that the SOC the later steps see is the one that
-    point leaves them.
+    With `settle`, a step whose clip binds takes ``settle(steps, limit)`` instead of the
+    limit itself: the power of the point a discrete repair would choose there (at or
+    above the charge limit, at or below the discharge limit), so that the SOC the later
+    steps see is the one that point leaves them; where it gives NaN (no such point), the
+    step takes the limit itself (discharge side). `charge_rows` (with
+    ``side="discharge"``) are held to the charge limit in the same fixed point
+    (regenerating steps, whose cut depends on the SOC the discharge limits leave them).
     """
     if side not in ("charge", "discharge"):
         raise ValueError(f"side must be 'charge' or 'discharge', got {side!r}")
 
     selected = np.zeros(power_w.size, dtype=bool)
-    floor = np.full(power_w.size, -np.inf)
+    charged = np.zeros(power_w.size, dtype=bool)
+    if charge_rows is not None:
+        charged[charge_rows] = True
     if rows is not None:
         selected[rows] = True
-        if floor_w is not None:
-            floor[rows] = floor_w
 
     def clip(power: FloatArray, soc: FloatArray, at: slice | None = None) -> FloatArray:
         """`power` clipped at `soc` (the steps `at`, default all)."""
@@ -271,6 +273,11 @@ def limited_powers(
             return np.clip(power, lo, pack.max_discharge_power_in_window_w(soc, dt))
         pick = rows if at is None else np.flatnonzero(selected[at])
         out = power.copy()
+        if charge_rows is not None:
+            both = np.flatnonzero(charged if at is None else charged[at])
+            if both.size:
+                lo = pack.max_charge_power_in_window_w(soc[both], dt[both])
+                out[both] = np.maximum(power[both], lo)
         if not pick.size:
             return out
         if side == "charge":
@@ -285,10 +292,16 @@ def limited_powers(
                 own[over] = settle(steps, lo[over])
             out[pick] = own
             return out
-        hi = pack.max_discharge_power_in_window_w(soc[pick], dt[pick])
-        out[pick] = np.minimum(
-            power[pick], np.maximum(hi, (floor if at is None else floor[at])[pick])
-        )
+        limit = pack.max_discharge_power_in_window_w(soc[pick], dt[pick])
+        own = power[pick]
+        over = own > limit
+        if settle is not None and np.any(over):
+            steps = pick[over] + (0 if at is None or at.start is None else at.start)
+            taken = settle(steps, limit[over])
+            own[over] = np.where(np.isnan(taken), limit[over], taken)
+        else:
+            own = np.minimum(own, limit)
+        out[pick] = own
         return out
 
     soc = np.full(power_w.size + 1, soc0)

@@ -13,13 +13,16 @@ and a step taken back to the strategy's point less):
   `braking.braking_block` with the per-step charge limit (regeneration scaled down, the
   rest on the friction brakes);
 - traction steps over the discharge limit (when the strategy can re-evaluate its choice,
-  `Repair`), held to it at the SOC their cuts leave (`_traction_limits`): the strategy's
-  least-fuel candidate within the limit where one delivers as much (at the bottom of the
-  SOC window, a hybrid's engine), else the chosen candidate (or the one drawing least,
-  where it delivers more) at a wheel force scaled down by bisection until the terminal
-  power meets the limit; the force not delivered is a deficit (`unmet`). A step cut so
-  that it draws less than the limit of the SOC a later pass leaves it (`_slack_rows`) is
-  taken back to the strategy's point and held to the limit again;
+  `Repair`), held to it causally: which steps are over, and their limits, come from one
+  fixed point of the SOC with the points the repair will give them (`_traction_limits`):
+  the strategy's least-fuel candidate within the limit where one delivers as much (at
+  the bottom of the SOC window, a hybrid's engine), else the chosen candidate (or the one
+  drawing least, where it delivers more) at a wheel force scaled down by regula falsi
+  until the terminal power meets the limit; the force not delivered is a deficit
+  (`unmet`). With the strategy's candidates every step whose chosen point draws is
+  re-evaluated so (at rest too); for the rules' fresh candidates, a step cut so that it
+  draws less than the limit of the SOC a later pass leaves it (`_slack_rows`) is taken
+  back to the rules' point and held to the limit again;
 - traction steps over the charge limit, and steps at rest (series charging) over it
   (`Repair`; for a strategy without candidates, the standstill candidates): among the
   candidates charging no more than the limit, the one charging closest to it (deficits
@@ -80,6 +83,10 @@ class Repair:
     ``charge_levels(rows, limit_w)``: the battery power of the candidate ``within_charge``
     takes there (the same pick, hold preferences included; NaN for a step in no candidate
     set), or None where a repair has no candidates of its own.
+    ``discharge_levels(rows, limit_w)``: the battery power of the candidate
+    ``within_discharge`` takes there where it delivers as much as the chosen one (the
+    point `_within_discharge` then takes), NaN where there is none (the step is scaled
+    to the limit), or None where a repair has no candidates of its own.
     """
 
     rescale: Callable[[IntArray, FloatArray], OperatingPoints]
@@ -87,9 +94,10 @@ class Repair:
     within_discharge: Callable[[IntArray, FloatArray], tuple[OperatingPoints, BoolArray]]
     rescale_least: Callable[[IntArray, FloatArray], OperatingPoints]
     charge_levels: Levels | None = None
+    discharge_levels: Levels | None = None
 
 
-#: ``levels(steps, limit_w)``: the battery power [W] a step takes at a charge limit.
+#: ``levels(steps, limit_w)``: the battery power [W] a step takes at a limit (NaN: none).
 Levels = Callable[[IntArray, FloatArray], FloatArray]
 
 
@@ -128,9 +136,10 @@ def _bisect_traction(
     rows: IntArray,
     limit_w: FloatArray,
     start_w: FloatArray,
-) -> OperatingPoints:
+) -> tuple[OperatingPoints, BoolArray]:
     """Largest force scale in [0, 1] with terminal power <= `limit_w` at each row (1 where
-    the unscaled point already meets it; 0 where not even zero force does).
+    the unscaled point already meets it; 0 where not even zero force does): the points,
+    and where the unscaled point meets the limit.
 
     The root of ``P(scale) = limit`` by the Illinois variant of regula falsi, which keeps
     a bracket ``[lo, hi]`` with ``P(lo) <= limit < P(hi)`` as bisection does and converges
@@ -142,9 +151,9 @@ def _bisect_traction(
     """
     full = rescale(rows, np.ones(rows.size))
     target = limit_w - start_w
-    met = full["battery_power_w"] <= target
+    met = np.asarray(full["battery_power_w"] <= target)
     if np.all(met):
-        return full
+        return full, met
     active = np.flatnonzero(~met)
     lo, hi = np.zeros(rows.size), np.ones(rows.size)
     f_hi = np.asarray(full["battery_power_w"] - target, dtype=float)
@@ -171,7 +180,7 @@ def _bisect_traction(
         tol = _ROOT_TOL_W + 1e-12 * np.abs(target[active])
         settled = (hi[active] - lo[active] <= 2.0**-_BISECTION_STEPS) | (ok & (f >= -tol))
         active = active[~settled]
-    return rescale(rows, np.where(met, 1.0, lo))
+    return rescale(rows, np.where(met, 1.0, lo)), met
 
 
 def enforce_battery_limits(
@@ -238,14 +247,14 @@ def _shed_accessories(
     window shed (a BEV past its range, at rest or with its traction cut to zero), and
     whether any were.
 
-    From the first step that would end below ``soc_min_frac``, every drawing step's power
-    is held to ``max_discharge_power_in_window_w(SOC_k, dt_k)`` at the SOC the cuts leave
-    it (one fixed point, `battery_path.limited_powers`), no lower than its power without
-    the loads it can shed: first a machine at zero torque (its inverter switched off: a
-    loss map's no-load draw, which then comes, as drag, from the wheels the backward model
-    moves along the trace regardless) or an e-axle's machine drawing while braking (its
-    braking force then on the friction brakes), then the electrical accessories
-    (``aux_electrical_w``). The energy audit closes on the loads served, and
+    From the first step that would end below ``soc_min_frac``, every drawing step over
+    ``max_discharge_power_in_window_w(SOC_k, dt_k)`` at the SOC the cuts leave it (one
+    fixed point, `battery_path.limited_powers`) sheds the loads it can: first every
+    machine at zero torque (its inverter switched off: a loss map's no-load draw, which
+    then comes, as drag, from the wheels the backward model moves along the trace
+    regardless) and every e-axle machine drawing while braking (its braking force then on
+    the friction brakes), then the electrical accessories (``aux_electrical_w``) down to
+    the limit (`_shed_settle`). The energy audit closes on the loads served, and
     `hevsize.evaluator.assemble` reports the accessories shed as unmet accessory energy.
     """
     pack = pt.vehicle.battery
@@ -255,32 +264,22 @@ def _shed_accessories(
     if not np.any(low):
         return points, False
     shape = power.shape
-    braking = np.asarray(points["mode"] == Mode.braking)
-    # An e-axle's machine that draws while braking (its loss over its light regeneration).
-    drawing = {
-        m: braking
-        & (np.asarray(points[f"{m}_torque_n_m"]) < 0.0)
-        & (np.asarray(points[f"{m}_electrical_power_w"]) > 0.0)
-        for m in _EAXLES
-    }
-    # (Each machine's no-load draw, >= 0, so the fields keep adding up to the terminal power.)
-    idle = {
-        m: np.maximum(
-            np.asarray(
-                points[f"{m}_electrical_power_w"]
-                * ((points[f"{m}_torque_n_m"] == 0.0) | drawing.get(m, False))
-            ),
-            0.0,
-        )
-        for m in _MACHINES
-    }
+    drawing, idle = _sheddable(points, shape)
     idle_w = np.asarray(sum(np.broadcast_to(v, shape) for v in idle.values()))
     aux = np.array(np.broadcast_to(points["aux_electrical_w"], shape), dtype=float)
     first = int(np.argmax(low))
     rows = first + np.flatnonzero(power[first:] > 0.0)
-    floor = power[rows] - aux[rows] - idle_w[rows]
+    # (The machine draws go all at once, so a step shed draws what `_shed_settle` gives,
+    # which can be less than its limit: in the fixed point too, else the later steps are
+    # shed at a SOC lower than they reach.)
     clipped, _ = limited_powers(
-        pack, power, steps.dt_s, float(tr.soc_frac[0]), rows, side="discharge", floor_w=floor
+        pack,
+        power,
+        steps.dt_s,
+        float(tr.soc_frac[0]),
+        rows,
+        side="discharge",
+        settle=_shed_settle(points, power),
     )
     cut = power > clipped
     arrays = dict(points.arrays)
@@ -304,6 +303,47 @@ def _shed_accessories(
     arrays["aux_electrical_w"] = aux - aux_shed
     arrays["battery_power_w"] = points["battery_power_w"] - np.where(cut, idle_w, 0.0) - aux_shed
     return OperatingPoints(arrays), True
+
+
+def _sheddable(
+    points: OperatingPoints, shape: tuple[int, ...]
+) -> tuple[dict[str, BoolArray], dict[str, FloatArray]]:
+    """What `_shed_accessories` may switch off: per e-axle machine, the braking steps where
+    it draws (its loss over its light regeneration), and per machine, its no-load draw
+    [W] where it is at zero torque or so drawing (>= 0, so the fields keep adding up to
+    the terminal power)."""
+    braking = np.asarray(points["mode"] == Mode.braking)
+    drawing = {
+        m: braking
+        & (np.asarray(points[f"{m}_torque_n_m"]) < 0.0)
+        & (np.asarray(points[f"{m}_electrical_power_w"]) > 0.0)
+        for m in _EAXLES
+    }
+    idle = {
+        m: np.maximum(
+            np.asarray(
+                points[f"{m}_electrical_power_w"]
+                * ((points[f"{m}_torque_n_m"] == 0.0) | drawing.get(m, False))
+            ),
+            0.0,
+        )
+        for m in _MACHINES
+    }
+    return drawing, idle
+
+
+def _shed_settle(points: OperatingPoints, power: FloatArray) -> Levels:
+    """``settle(steps, limit_w)``: the terminal power [W] `_shed_accessories` leaves steps
+    over their discharge limit `limit_w`: the machine draws it switches off (all of them),
+    then the accessories down to the limit, no further."""
+    _, idle = _sheddable(points, power.shape)
+    bare = power - sum(np.broadcast_to(v, power.shape) for v in idle.values())
+    aux = np.broadcast_to(points["aux_electrical_w"], power.shape)
+
+    def settle(at: IntArray, limit_w: FloatArray) -> FloatArray:
+        return np.where(bare[at] <= limit_w, bare[at], np.maximum(limit_w, bare[at] - aux[at]))
+
+    return settle
 
 
 def _repair_passes(
@@ -330,7 +370,9 @@ def _repair_passes(
         power, tr = tracer(points)
         # Steps cut at a limit that a later step's repair (the engine taking over) has since
         # raised: back to the strategy's point, and held to the limit again if over it.
-        slack = _slack_rows(pack, steps, power, tr, scaled)
+        # (With the strategy's candidates, each pass's fixed point re-evaluates every step
+        # whose chosen point draws from that point anyway.)
+        slack = _slack_rows(pack, steps, power, tr, scaled if rescale is None else stuck[:0])
         restored = bool(slack.size)
         if restored:
             points = _replace_rows(points, slack, _rows_of(original, slack))
@@ -374,7 +416,18 @@ def _repair_passes(
             points = _replace_rows(points, braking, new)
             changed = True
         moving = (steps.force_n > 0.0) & (steps.speed_m_per_s > 0.0)
-        traction = np.setdiff1d(np.flatnonzero(bad & (power > 0.0) & moving), stuck)
+        # With the strategy's candidates, a step at rest over the discharge limit too (a
+        # hybrid's engine charging at standstill, where one of its candidates does, rather
+        # than its accessories shed).
+        drawing = moving | ((steps.speed_m_per_s <= 0.0) & (rescale is not None))
+        traction = np.setdiff1d(np.flatnonzero(bad & (power > 0.0) & drawing), stuck)
+        if traction.size and rescale is not None:
+            # Every step whose chosen point draws: the fixed point of `_traction_limits`
+            # gives each the point of the causal repair (its chosen point back where that
+            # is within the limit of the SOC the steps before it now leave it).
+            chosen_w = np.broadcast_to(original["battery_power_w"], power.shape) + start_w
+            every = np.flatnonzero(drawing & (chosen_w > 0.0))
+            traction = np.setdiff1d(np.union1d(traction, every), stuck)
         # Charging at rest (series charging) too: among the strategy's own candidates, or
         # (rule-based) the standstill candidates.
         at_rest = binds & (steps.speed_m_per_s <= 0.0)
@@ -397,16 +450,34 @@ def _repair_passes(
             hi = hi - start_w[rows]
             repair = _fresh_candidates(pt, steps, rows, lo, hi, points["engine_on"][rows])
         if repair is not None and traction.size:
-            limit, floor = _traction_limits(pack, steps, power, tr, traction, repair, start_w)
+            limit, floor = _traction_limits(
+                pack,
+                steps,
+                power,
+                tr,
+                traction,
+                repair,
+                start_w,
+                _shed_settle(points, power),
+                points,
+                (regen, fixed_power[regen]),
+            )
             new = _within_discharge(repair, points, traction, limit, start_w[traction])
             cut = new["deficit_force_n"] > _rows_of(original, traction)["deficit_force_n"] + 1e-9
             scaled = np.union1d(np.setdiff1d(scaled, traction), traction[cut])
+            # (A pass that gives every step the point it has is no change: steps over the
+            # limit on the trace that only the accessories shed afterwards bring within,
+            # as the limits' fixed point has them, would take it pass after pass.)
+            before = _rows_of(points, traction)
+            changed = changed or not all(
+                np.array_equal(new[name], before[name])
+                for name in ("battery_power_w", "deficit_force_n", "engine_on")
+            )
             points = _replace_rows(points, traction, new)
             # A step no candidate brings within its limit (its accessories alone exceed
             # it) stays over: not again.
             over = new["battery_power_w"] + start_w[traction] > limit
             stuck = np.union1d(stuck, traction[over & (limit < floor)])
-            changed = True
         if repair is not None and charging.size:
             new = repair.within_charge(charging, charge_lo[charging])
             points = _replace_rows(points, charging, new)
@@ -458,44 +529,41 @@ def _within_discharge(
     limit_w: FloatArray,
     start_w: FloatArray,
 ) -> OperatingPoints:
-    """The traction steps `rows` within their discharge limits `limit_w` (terminal power,
-    engine starts included in `start_w`): another of the strategy's candidates that meets
-    the limit with no more deficit than the chosen point (a hybrid's engine takes over at
-    the bottom of the window), else the chosen point at a wheel force scaled down
-    (`_bisect_traction`), or the candidate drawing least scaled down where it, feasible,
-    delivers more (`Repair.rescale_least`). A step whose present point is within its limit
-    (flagged at the SOC of the trace, within the limit at the SOC the cuts leave) keeps
-    it where the chosen point scaled to the limit delivers less: before, it took the
-    chosen point scaled, so an engine point an earlier pass had given it went back to a cut
-    electric one (the test series car at s = 1 on US06 from SOC 0.33: 298 kJ unmet, now
-    252 kJ). Where both deliver as much, the chosen point: kept on a tie, the rules'
-    repairs kept points drawing more than it and drained the pack (48 V hybrid, HWFET from
-    the bottom: SOC 0.70 -> 0.47 at the end)."""
-    scaled = _bisect_traction(repair.rescale, rows, limit_w, start_w)
-    beyond = points["battery_power_w"][rows] + start_w > limit_w
-    # A step whose point (an earlier pass's repair: the engine carrying it) is within the
-    # limit keeps it where the chosen point scaled to the limit delivers less; where both
-    # deliver as much, the strategy's own point (the rules' fresh candidate drawing less).
+    """The traction steps `rows` (or at rest) within their discharge limits `limit_w`
+    (terminal power, engine starts included in `start_w`).
+
+    The chosen point where it meets the limit. Where it does not: the chosen point at a
+    wheel force scaled down to the limit (`_bisect_traction`); the candidate drawing least
+    scaled down where it, feasible, delivers more (`Repair.rescale_least`: a series car at
+    the bottom of its window, the generator carrying part of the step); another of the
+    strategy's candidates that meets the limit with no more deficit than that (a hybrid's
+    engine takes over at the bottom of the window). Last, a step's present point, where
+    it is within the limit and delivers strictly more: an engine point an earlier pass gave
+    it does not go back to a cut electric one (the test series car at s = 1 on US06 from
+    SOC 0.33: 298 kJ unmet before this rule, 252 kJ with it). On a tie the strategy's
+    candidate: kept on a tie, the rules' repairs kept points drawing more than it and
+    drained the pack (48 V hybrid, HWFET from the bottom: SOC 0.70 -> 0.47 at the end).
+    `_traction_limits` predicts the same choice in its fixed point."""
+    scaled, met = _bisect_traction(repair.rescale, rows, limit_w, start_w)
+    cut = np.flatnonzero(~met)
+    if cut.size:
+        least, _ = _bisect_traction(repair.rescale_least, rows[cut], limit_w[cut], start_w[cut])
+        more = least["feasible"] & (
+            least["deficit_force_n"] < scaled["deficit_force_n"][cut] - 1e-6
+        )
+        if np.any(more):
+            scaled = _replace_rows(scaled, cut[more], _rows_of(least, np.flatnonzero(more)))
+        other, found = repair.within_discharge(rows[cut], limit_w[cut] - start_w[cut])
+        # Only where that candidate delivers at least what the scaled point does.
+        take = found & (other["deficit_force_n"] <= scaled["deficit_force_n"][cut] + 1e-9)
+        if np.any(take):
+            scaled = _replace_rows(scaled, cut[take], _rows_of(other, np.flatnonzero(take)))
+    within = points["battery_power_w"][rows] + start_w <= limit_w
     deficit = np.broadcast_to(points["deficit_force_n"], points.shape)[rows]
-    keep = np.flatnonzero(~beyond & (deficit < scaled["deficit_force_n"] - 1e-9))
+    keep = np.flatnonzero(within & (deficit < scaled["deficit_force_n"] - 1e-9))
     if keep.size:
         scaled = _replace_rows(scaled, keep, _rows_of(points, rows[keep]))
-    over = np.flatnonzero(beyond)
-    if not over.size:
-        return scaled
-    # The candidate drawing least, scaled to the limit, where it delivers more (a series
-    # car at the bottom of its window: the generator carries part of the step, where the
-    # chosen EV point scaled to the limit delivers nothing).
-    least = _bisect_traction(repair.rescale_least, rows[over], limit_w[over], start_w[over])
-    more = least["feasible"] & (least["deficit_force_n"] < scaled["deficit_force_n"][over] - 1e-6)
-    if np.any(more):
-        scaled = _replace_rows(scaled, over[more], _rows_of(least, np.flatnonzero(more)))
-    other, found = repair.within_discharge(rows[over], limit_w[over] - start_w[over])
-    # Only where that candidate delivers at least what the scaled point does.
-    take = found & (other["deficit_force_n"] <= scaled["deficit_force_n"][over] + 1e-9)
-    if not np.any(take):
-        return scaled
-    return _replace_rows(scaled, over[take], _rows_of(other, np.flatnonzero(take)))
+    return scaled
 
 
 def _traction_limits(
@@ -506,21 +574,79 @@ def _traction_limits(
     rows: IntArray,
     repair: Repair,
     start_w: FloatArray,
+    shed: Levels,
+    present: OperatingPoints,
+    regen: tuple[IntArray, FloatArray],
 ) -> tuple[FloatArray, FloatArray]:
-    """The discharge limits of the traction steps `rows` at the SOC their cuts leave them
-    [W, terminal], and the least each can draw with its chosen candidate (at zero wheel
-    force) [W].
+    """The discharge limits of the traction steps `rows` at the SOC their repairs leave
+    them [W, terminal], and the least each can draw with its chosen candidate (at zero
+    wheel force) [W].
 
-    As on braking (`_braking_at_actual_limits`), a cut raises the SOC of the steps after
-    it, so ``P_k = min(P_k, max(max_discharge_power_in_window_w(SOC_k, dt_k), P0_k))``
-    is solved with the SOC as one fixed point (`battery_path.limited_powers`); ``P0_k``
-    is the chosen candidate at zero wheel force (its accessories, which a cut cannot
-    shed). (At the bottom of the window each step may draw only what the one before left,
-    so limits read off one trace would leave most of a long depleted run over them.)
+    A repair raises the SOC of the steps after it, so the limits are those of one fixed
+    point of the SOC (`battery_path.limited_powers`) in which each step of `rows` takes
+    the point `_within_discharge` will give it: its chosen point where that is within the
+    limit, else the candidate that takes over (`Repair.discharge_levels`), else its
+    `present` point where that is within the limit and delivers as much as the chosen
+    one, else the limit itself (its point scaled to it; where even zero wheel force draws
+    more, `_shed_accessories` brings it there); every other drawing step what shedding its
+    loads leaves it (`shed`, `_shed_settle`); and every regenerating step of `regen` its
+    own power held to the charge limit (as `_braking_at_actual_limits` will hold it; on
+    the trace of the points it was cut at the limits of a SOC the repairs no longer leave
+    it). This is the causal repair: a step is repaired only where its chosen point
+    exceeds the limit of the SOC the steps before it, repaired, leave it. Read off the
+    trace of the points instead, every drawing step after the SOC first reaches the
+    bottom is over (the trace falls on below it), and each took an engine point charging
+    the pack: the test series car at ``s = 2`` on WLTC 3b from SOC 0.32 started its
+    engine on 1016 steps and ended at SOC 0.71, where its choices drain the pack (now 707
+    steps, SOC 0.304).
     """
+    full = repair.rescale(rows, np.ones(rows.size))
+    chosen_w = np.asarray(full["battery_power_w"]) + start_w[rows]
+    chosen_deficit = np.asarray(full["deficit_force_n"])
+    present_w = power.copy()
+    present_deficit = np.zeros(power.size)
+    present_deficit[rows] = np.broadcast_to(present["deficit_force_n"], power.shape)[rows]
+    # (Where the present point delivers as much as the chosen one: no more deficit.)
+    serves = np.zeros(power.size, dtype=bool)
+    serves[rows] = present_deficit[rows] <= chosen_deficit + 1e-9
     floor = repair.rescale(rows, np.zeros(rows.size))["battery_power_w"] + start_w[rows]
+    # The other drawing steps at the limit with their loads shed, as `_shed_accessories`
+    # will leave them (braking with the accessories over the regeneration: else the SOC the
+    # fixed point gives the later steps is lower than they will see, and they are repaired
+    # where their own point is within the limit).
+    others = np.setdiff1d(np.flatnonzero(power > 0.0), np.union1d(rows, regen[0]))
+    repaired = np.zeros(power.size, dtype=bool)
+    repaired[rows] = True
+    level_of = repair.discharge_levels
+
+    def settle(at: IntArray, limit_w: FloatArray) -> FloatArray:
+        """The terminal power steps `at` over the limit `limit_w` are left: a repaired
+        step the candidate `_within_discharge` takes (NaN where it scales the chosen one
+        to the limit), any other step what shedding leaves it."""
+        own = repaired[at]
+        out = shed(at, limit_w)
+        out[own] = np.nan
+        if np.any(own):
+            k, lim = at[own], limit_w[own]
+            taken = np.full(k.size, np.nan)
+            if level_of is not None:
+                taken = level_of(k, lim - start_w[k]) + start_w[k]
+            kept = np.isnan(taken) & serves[k] & (present_w[k] <= lim)
+            out[own] = np.where(kept, present_w[k], taken)
+        return out
+
+    chosen_power = power.copy()
+    chosen_power[rows] = chosen_w
+    chosen_power[regen[0]] = regen[1]
     _, soc = limited_powers(
-        pack, power, steps.dt_s, float(tr.soc_frac[0]), rows, side="discharge", floor_w=floor
+        pack,
+        chosen_power,
+        steps.dt_s,
+        float(tr.soc_frac[0]),
+        np.union1d(rows, others),
+        side="discharge",
+        settle=settle,
+        charge_rows=regen[0],
     )
     limit = pack.max_discharge_power_in_window_w(soc[rows], steps.dt_s[rows])
     return np.asarray(limit), np.asarray(floor)
@@ -752,7 +878,21 @@ def candidate_rescale(
             out[inside] = c.points["battery_power_w"][local, k]
         return out
 
-    return Repair(rescale, within_charge, within_discharge, rescale_least, charge_levels)
+    def discharge_levels(rows: IntArray, limit_w: FloatArray) -> FloatArray:
+        # The battery power of `within_discharge`'s pick where `_within_discharge` takes
+        # it: it delivers as much as the chosen candidate (which, scaled, delivers less).
+        out = np.full(rows.size, np.nan)
+        chosen_of = {id(c): k for c, k in zip(sets, choices, strict=True)}
+        for c, inside, local, k, found in picks(rows, np.asarray(limit_w, dtype=float), False):
+            deficit = c.points["deficit_force_n"]
+            chosen = chosen_of[id(c)][local]
+            full = deficit[local, k] <= deficit[local, chosen] + 1e-9
+            out[inside] = np.where(found & full, c.points["battery_power_w"][local, k], np.nan)
+        return out
+
+    return Repair(
+        rescale, within_charge, within_discharge, rescale_least, charge_levels, discharge_levels
+    )
 
 
 def _fresh_standstill(pt: Powertrain, steps: Steps, rows: IntArray) -> Repair:
