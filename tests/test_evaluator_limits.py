@@ -461,6 +461,42 @@ def test_the_discharge_limit_with_discrete_repairs_follows_the_soc_they_leave(
     assert np.sum(clipped[~regen] < 30e3 - 1.0) > 400
 
 
+@pytest.mark.parametrize("arch", ["p2_p4", "series", "mild48"])
+def test_the_discharge_levels_are_the_picks_of_the_repair(arch: str) -> None:
+    # `Repair.discharge_levels` (what the limits' fixed point assumes a step over its
+    # discharge limit takes) against the point `Repair.within_discharge` builds at the same
+    # limits: its battery power where it delivers as much as the chosen candidate, NaN
+    # elsewhere. Every step of UDDS, at 40 limits from -20 to 60 kW each (a limit per step
+    # drawn at random, seeded).
+    from hevsize.evaluator.assemble import chosen_points
+    from hevsize.evaluator.candidates import CandidateGrid, candidate_sets
+    from hevsize.evaluator.ecms import choose
+    from hevsize.evaluator.limits import candidate_rescale
+
+    veh = vehicle(arch)
+    pack = veh.battery
+    assert pack is not None
+    steps = cycle_steps(veh, UDDS)
+    sets = candidate_sets(Powertrain(veh), steps, CandidateGrid(), pack.mid_window_soc_frac)
+    choices = choose(sets, np.full(steps.n_steps, 2.0))
+    repair = candidate_rescale(sets, choices)
+    assert repair.discharge_levels is not None
+    chosen = chosen_points(sets, choices, steps.n_steps)
+    rows = np.arange(steps.n_steps)
+    rng = np.random.default_rng(4)
+    taken = 0
+    for _ in range(40):
+        limit = rng.uniform(-20e3, 60e3, rows.size)
+        other, found = repair.within_discharge(rows, limit)
+        full = found & (other["deficit_force_n"] <= chosen["deficit_force_n"] + 1e-9)
+        expected = np.where(full, other["battery_power_w"], np.nan)
+        got = repair.discharge_levels(rows, limit)
+        np.testing.assert_array_equal(np.isnan(got), np.isnan(expected))
+        np.testing.assert_allclose(got[full], expected[full], rtol=0, atol=1e-9)
+        taken += int(full.sum())
+    assert taken > 1000
+
+
 def test_a_hybrid_at_the_bottom_repairs_only_the_steps_its_choice_cannot_serve() -> None:
     # The test series car at a fixed s = 2 over WLTC 3b from SOC 0.32: its choices drain
     # the pack, which reaches the bottom of its window (0.30) within 2 minutes. Before,
