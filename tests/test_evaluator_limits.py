@@ -463,12 +463,11 @@ def test_the_discharge_limit_with_discrete_repairs_follows_the_soc_they_leave(
 
 @pytest.mark.parametrize("arch", ["p2_p4", "series", "mild48"])
 def test_the_discharge_levels_are_the_picks_of_the_repair(arch: str) -> None:
-    # `Repair.discharge_levels` (what the limits' fixed point assumes a step over its
-    # discharge limit takes) against the point `Repair.within_discharge` builds at the same
-    # limits: its battery power where it delivers as much as the chosen candidate, NaN
-    # elsewhere. Every step of UDDS, at 40 limits from -20 to 60 kW each (a limit per step
-    # drawn at random, seeded).
-    from hevsize.evaluator.assemble import chosen_points
+    # `Repair.discharge_levels` (what the limits' fixed point weighs for a step over its
+    # discharge limit) against the point `Repair.within_discharge` builds at the same
+    # limits: its battery power and deficit where there is one, NaN elsewhere. Every step
+    # of UDDS, at 40 limits from -20 to 60 kW each (a limit per step drawn at random,
+    # seeded).
     from hevsize.evaluator.candidates import CandidateGrid, candidate_sets
     from hevsize.evaluator.ecms import choose
     from hevsize.evaluator.limits import candidate_rescale
@@ -481,23 +480,28 @@ def test_the_discharge_levels_are_the_picks_of_the_repair(arch: str) -> None:
     choices = choose(sets, np.full(steps.n_steps, 2.0))
     repair = candidate_rescale(sets, choices)
     assert repair.discharge_levels is not None
-    chosen = chosen_points(sets, choices, steps.n_steps)
     rows = np.arange(steps.n_steps)
     rng = np.random.default_rng(4)
     taken = 0
     for _ in range(40):
         limit = rng.uniform(-20e3, 60e3, rows.size)
         other, found = repair.within_discharge(rows, limit)
-        full = found & (other["deficit_force_n"] <= chosen["deficit_force_n"] + 1e-9)
-        expected = np.where(full, other["battery_power_w"], np.nan)
-        got = repair.discharge_levels(rows, limit)
-        np.testing.assert_array_equal(np.isnan(got), np.isnan(expected))
-        np.testing.assert_allclose(got[full], expected[full], rtol=0, atol=1e-9)
-        taken += int(full.sum())
+        power, deficit = repair.discharge_levels(rows, limit)
+        np.testing.assert_array_equal(~np.isnan(power), found)
+        np.testing.assert_array_equal(~np.isnan(deficit), found)
+        np.testing.assert_allclose(power[found], other["battery_power_w"][found], rtol=0, atol=0)
+        np.testing.assert_allclose(deficit[found], other["deficit_force_n"][found], rtol=0, atol=0)
+        assert np.all(power[found] <= limit[found])
+        taken += int(found.sum())
     assert taken > 1000
 
 
-def test_a_hybrid_at_the_bottom_repairs_only_the_steps_its_choice_cannot_serve() -> None:
+@pytest.mark.parametrize(
+    ("arch", "cycle", "s", "end"), [("series", "wltc3b", 2.0, 0.31), ("p4", "us06", 1.0, 0.318)]
+)
+def test_a_hybrid_at_the_bottom_repairs_only_the_steps_its_choice_cannot_serve(
+    arch: str, cycle: str, s: float, end: float
+) -> None:
     # The test series car at a fixed s = 2 over WLTC 3b from SOC 0.32: its choices drain
     # the pack, which reaches the bottom of its window (0.30) within 2 minutes. Before,
     # which steps were over the discharge limit was read off the trace of the choices,
@@ -506,27 +510,31 @@ def test_a_hybrid_at_the_bottom_repairs_only_the_steps_its_choice_cannot_serve()
     # 1014 of them where the choice was within the limit of the SOC the run had there, and
     # the pack ended at SOC 0.71. Now a step is repaired only where its choice exceeds the
     # limit of the SOC the repaired steps before it leave it (the causal repair): checked
-    # here on every step the limits changed, and the pack ends at the bottom.
+    # here on every step the limits changed, and the pack ends near the bottom. The P4 at
+    # s = 1 over US06: a first version of the fixed point took a step to draw its limit
+    # where the repair gave it an engine point charging 13 kW (with a 62 N deficit, less
+    # than the chosen point's scaled to the limit), so the SOC it gave the later steps was
+    # too low, and 7 were repaired where their choice fits.
     from hevsize.evaluator import EcmsParams
     from hevsize.evaluator.assemble import chosen_points
     from hevsize.evaluator.candidates import CandidateGrid, candidate_sets
     from hevsize.evaluator.ecms import choose
 
-    veh = vehicle("series")
+    veh = vehicle(arch)
     pack = veh.battery
     assert pack is not None
-    wltc = load_cycle("wltc3b")
-    result = evaluate(veh, wltc, strategy=EcmsParams(equivalence_factor=2.0), initial_soc_frac=0.32)
+    wltc = load_cycle(cycle)
+    result = evaluate(veh, wltc, strategy=EcmsParams(equivalence_factor=s), initial_soc_frac=0.32)
     st = {name: np.asarray(v) for name, v in result.steps.items()}
     assert result.soc_in_window and result.battery_limit_steps == 0
     assert abs(result.audit.relative_residual) <= 1e-9
-    assert result.soc_final_frac <= pack.soc_min_frac + 0.01
+    assert result.soc_final_frac <= end
     steps = cycle_steps(veh, wltc)
     sets = candidate_sets(Powertrain(veh), steps, CandidateGrid(), pack.mid_window_soc_frac)
-    chosen = chosen_points(sets, choose(sets, np.full(steps.n_steps, 2.0)), steps.n_steps)
+    chosen = chosen_points(sets, choose(sets, np.full(steps.n_steps, s)), steps.n_steps)
     own = np.broadcast_to(chosen["battery_power_w"], (steps.n_steps,))
     changed = (np.abs(st["battery_power_w"] - own) > 1e-6) & (own > 0.0)
-    assert changed.sum() > 500
+    assert changed.sum() > 300
     # (`soc_frac` is the SOC at the start of each step.)
     limit = pack.max_discharge_power_in_window_w(st["soc_frac"], st["dt_s"])
     assert np.all(own[changed] > limit[changed] - 1e-6)

@@ -83,10 +83,9 @@ class Repair:
     ``charge_levels(rows, limit_w)``: the battery power of the candidate ``within_charge``
     takes there (the same pick, hold preferences included; NaN for a step in no candidate
     set), or None where a repair has no candidates of its own.
-    ``discharge_levels(rows, limit_w)``: the battery power of the candidate
-    ``within_discharge`` takes there where it delivers as much as the chosen one (the
-    point `_within_discharge` then takes), NaN where there is none (the step is scaled
-    to the limit), or None where a repair has no candidates of its own.
+    ``discharge_levels(rows, limit_w)``: the battery power and the deficit of the
+    candidate ``within_discharge`` takes there (NaN where there is none), without building
+    its points; or None where a repair has no candidates of its own.
     """
 
     rescale: Callable[[IntArray, FloatArray], OperatingPoints]
@@ -94,11 +93,13 @@ class Repair:
     within_discharge: Callable[[IntArray, FloatArray], tuple[OperatingPoints, BoolArray]]
     rescale_least: Callable[[IntArray, FloatArray], OperatingPoints]
     charge_levels: Levels | None = None
-    discharge_levels: Levels | None = None
+    discharge_levels: Picks | None = None
 
 
 #: ``levels(steps, limit_w)``: the battery power [W] a step takes at a limit (NaN: none).
 Levels = Callable[[IntArray, FloatArray], FloatArray]
+#: ``picks(steps, limit_w)``: the battery power [W] and deficit [N] of what a step takes.
+Picks = Callable[[IntArray, FloatArray], tuple[FloatArray, FloatArray]]
 
 
 #: Trace, given the chosen points (terminal power with the engine starts included).
@@ -566,6 +567,44 @@ def _within_discharge(
     return scaled
 
 
+class _Scalable:
+    """A repair's points of steps `rows` at full and at zero wheel force (terminal power
+    with the engine starts `start_w`, per step of the cycle), and the deficit they have
+    scaled to a limit, estimated for the limits' fixed point: the scale ``f`` by linear
+    interpolation of the terminal power between the two, the deficit
+    ``max(D(1), (1 - f) F)`` (`_bisect_traction` finds the scale; this only ranks it
+    against the other points `_within_discharge` weighs)."""
+
+    def __init__(
+        self,
+        rescale: Callable[[IntArray, FloatArray], OperatingPoints],
+        rows: IntArray,
+        force_n: FloatArray,
+        start_w: FloatArray,
+        n: int,
+    ) -> None:
+        full = rescale(rows, np.ones(rows.size))
+        zero = rescale(rows, np.zeros(rows.size))
+        self.full_w, self.zero_w = np.full(n, np.nan), np.full(n, np.nan)
+        self.full_w[rows] = np.asarray(full["battery_power_w"]) + start_w
+        self.zero_w[rows] = np.asarray(zero["battery_power_w"]) + start_w
+        self.deficit, self.force = np.zeros(n), np.zeros(n)
+        self.deficit[rows] = np.asarray(full["deficit_force_n"])
+        self.force[rows] = force_n
+        self.feasible = np.zeros(n, dtype=bool)
+        self.feasible[rows] = np.asarray(full["feasible"])
+
+    def deficit_at(self, k: IntArray, limit_w: FloatArray) -> FloatArray:
+        """The estimated deficit [N] of steps `k` scaled to `limit_w` (that at full force
+        where the full point fits)."""
+        span = self.full_w[k] - self.zero_w[k]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            scale = np.where(span > 0.0, (limit_w - self.zero_w[k]) / span, 0.0)
+        scale = np.clip(scale, 0.0, 1.0)
+        scale = np.where(self.full_w[k] <= limit_w, 1.0, scale)
+        return np.maximum(self.deficit[k], (1.0 - scale) * self.force[k])
+
+
 def _traction_limits(
     pack: BatteryPack,
     steps: Steps,
@@ -584,32 +623,32 @@ def _traction_limits(
 
     A repair raises the SOC of the steps after it, so the limits are those of one fixed
     point of the SOC (`battery_path.limited_powers`) in which each step of `rows` takes
-    the point `_within_discharge` will give it: its chosen point where that is within the
-    limit, else the candidate that takes over (`Repair.discharge_levels`), else its
-    `present` point where that is within the limit and delivers as much as the chosen
-    one, else the limit itself (its point scaled to it; where even zero wheel force draws
-    more, `_shed_accessories` brings it there); every other drawing step what shedding its
-    loads leaves it (`shed`, `_shed_settle`); and every regenerating step of `regen` its
-    own power held to the charge limit (as `_braking_at_actual_limits` will hold it; on
-    the trace of the points it was cut at the limits of a SOC the repairs no longer leave
-    it). This is the causal repair: a step is repaired only where its chosen point
-    exceeds the limit of the SOC the steps before it, repaired, leave it. Read off the
-    trace of the points instead, every drawing step after the SOC first reaches the
-    bottom is over (the trace falls on below it), and each took an engine point charging
-    the pack: the test series car at ``s = 2`` on WLTC 3b from SOC 0.32 started its
-    engine on 1016 steps and ended at SOC 0.71, where its choices drain the pack (now 707
-    steps, SOC 0.304).
+    the point `_within_discharge` will give it, weighed in its order: its chosen point
+    where that is within the limit; else the chosen point scaled to the limit, the one
+    drawing least where it delivers more (in full where it fits), another candidate
+    within the limit delivering as much (`Repair.discharge_levels`: the engine taking
+    over), and its `present` point where that is within the limit and delivers strictly
+    more, the scaled deficits estimated (`_Scalable`); a scaled point draws the limit
+    itself (where even zero wheel force draws more, `_shed_accessories` brings it there).
+    Every other drawing step takes what shedding its loads leaves it (`shed`,
+    `_shed_settle`), and every regenerating step of `regen` its own power held to the
+    charge limit (as `_braking_at_actual_limits` will hold it; on the trace of the points
+    it was cut at the limits of a SOC the repairs no longer leave it).
+
+    This is the causal repair: a step is repaired only where its chosen point exceeds the
+    limit of the SOC the steps before it, repaired, leave it. Read off the trace of the
+    points instead, every drawing step after the SOC first reaches the bottom is over (the
+    trace falls on below it), and each took an engine point charging the pack: the test
+    series car at ``s = 2`` on WLTC 3b from SOC 0.32 started its engine on 1016 steps and
+    ended at SOC 0.71, where its choices drain the pack (now 707 steps, SOC 0.304). The
+    engine-start power is that of the points before the repair (`start_w`).
     """
-    full = repair.rescale(rows, np.ones(rows.size))
-    chosen_w = np.asarray(full["battery_power_w"]) + start_w[rows]
-    chosen_deficit = np.asarray(full["deficit_force_n"])
+    choice = _Scalable(repair.rescale, rows, steps.force_n[rows], start_w[rows], power.size)
+    floor = choice.zero_w[rows]
+    least = _Scalable(repair.rescale_least, rows, steps.force_n[rows], start_w[rows], power.size)
     present_w = power.copy()
     present_deficit = np.zeros(power.size)
     present_deficit[rows] = np.broadcast_to(present["deficit_force_n"], power.shape)[rows]
-    # (Where the present point delivers as much as the chosen one: no more deficit.)
-    serves = np.zeros(power.size, dtype=bool)
-    serves[rows] = present_deficit[rows] <= chosen_deficit + 1e-9
-    floor = repair.rescale(rows, np.zeros(rows.size))["battery_power_w"] + start_w[rows]
     # The other drawing steps at the limit with their loads shed, as `_shed_accessories`
     # will leave them (braking with the accessories over the regeneration: else the SOC the
     # fixed point gives the later steps is lower than they will see, and they are repaired
@@ -621,22 +660,33 @@ def _traction_limits(
 
     def settle(at: IntArray, limit_w: FloatArray) -> FloatArray:
         """The terminal power steps `at` over the limit `limit_w` are left: a repaired
-        step the candidate `_within_discharge` takes (NaN where it scales the chosen one
-        to the limit), any other step what shedding leaves it."""
+        step what `_within_discharge` gives it, in its order (NaN: the limit itself), any
+        other step what shedding leaves it."""
         own = repaired[at]
         out = shed(at, limit_w)
         out[own] = np.nan
-        if np.any(own):
-            k, lim = at[own], limit_w[own]
-            taken = np.full(k.size, np.nan)
-            if level_of is not None:
-                taken = level_of(k, lim - start_w[k]) + start_w[k]
-            kept = np.isnan(taken) & serves[k] & (present_w[k] <= lim)
-            out[own] = np.where(kept, present_w[k], taken)
+        if not np.any(own):
+            return out
+        k, lim = at[own], limit_w[own]
+        # The chosen point scaled to the limit, then the least drawing where it delivers
+        # more (in full where it fits), then another candidate delivering as much, then
+        # the present point where it delivers strictly more.
+        taken, deficit = np.full(k.size, np.nan), choice.deficit_at(k, lim)
+        fits = least.full_w[k] <= lim
+        more = least.feasible[k] & (least.deficit_at(k, lim) < deficit - 1e-6)
+        taken = np.where(more & fits, least.full_w[k], taken)
+        deficit = np.where(more, least.deficit_at(k, lim), deficit)
+        if level_of is not None:
+            other_w, other_deficit = level_of(k, lim - start_w[k])
+            other = ~np.isnan(other_w) & (other_deficit <= deficit + 1e-9)
+            taken = np.where(other, other_w + start_w[k], taken)
+            deficit = np.where(other, other_deficit, deficit)
+        kept = (present_w[k] <= lim) & (present_deficit[k] < deficit - 1e-9)
+        out[own] = np.where(kept, present_w[k], taken)
         return out
 
     chosen_power = power.copy()
-    chosen_power[rows] = chosen_w
+    chosen_power[rows] = choice.full_w[rows]
     chosen_power[regen[0]] = regen[1]
     _, soc = limited_powers(
         pack,
@@ -878,17 +928,13 @@ def candidate_rescale(
             out[inside] = c.points["battery_power_w"][local, k]
         return out
 
-    def discharge_levels(rows: IntArray, limit_w: FloatArray) -> FloatArray:
-        # The battery power of `within_discharge`'s pick where `_within_discharge` takes
-        # it: it delivers as much as the chosen candidate (which, scaled, delivers less).
-        out = np.full(rows.size, np.nan)
-        chosen_of = {id(c): k for c, k in zip(sets, choices, strict=True)}
+    def discharge_levels(rows: IntArray, limit_w: FloatArray) -> tuple[FloatArray, FloatArray]:
+        # The battery power and deficit of `within_discharge`'s pick, without its points.
+        power, deficit = np.full(rows.size, np.nan), np.full(rows.size, np.nan)
         for c, inside, local, k, found in picks(rows, np.asarray(limit_w, dtype=float), False):
-            deficit = c.points["deficit_force_n"]
-            chosen = chosen_of[id(c)][local]
-            full = deficit[local, k] <= deficit[local, chosen] + 1e-9
-            out[inside] = np.where(found & full, c.points["battery_power_w"][local, k], np.nan)
-        return out
+            power[inside] = np.where(found, c.points["battery_power_w"][local, k], np.nan)
+            deficit[inside] = np.where(found, c.points["deficit_force_n"][local, k], np.nan)
+        return power, deficit
 
     return Repair(
         rescale, within_charge, within_discharge, rescale_least, charge_levels, discharge_levels
