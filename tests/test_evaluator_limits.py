@@ -540,6 +540,32 @@ def test_a_hybrid_at_the_bottom_repairs_only_the_steps_its_choice_cannot_serve(
     assert np.all(own[changed] > limit[changed] - 1e-6)
 
 
+def test_rules_at_the_bottom_keep_their_point_where_it_fits() -> None:
+    # Rules whose thresholds drain the pack (EV down to 0.6 below the CS SOC, EV up to
+    # 60 kW) on the test series car over UDDS from SOC 0.32. The rules' repair picks among
+    # fresh candidates; before, it re-evaluated every step flagged on the trace of the
+    # rules' points (below the bottom after ~2 minutes: all of them), and 638 of its 639
+    # repairs replaced a point within the limit at the actual SOC by one charging the
+    # pack, which ended at SOC 0.70 (NEC -13.7 %). Now a step keeps its point where it
+    # fits the limit of the SOC the fixed point gives it, and the pack stays at the bottom.
+    from hevsize.evaluator.rule_based import RuleBasedParams
+
+    rules = RuleBasedParams(
+        soc_ev_min_offset_frac=-0.6,
+        soc_charge_on_offset_frac=-0.6,
+        soc_charge_off_offset_frac=-0.59,
+        ev_power_max_w=60e3,
+    )
+    veh = vehicle("series")
+    pack = veh.battery
+    assert pack is not None
+    result = evaluate(veh, UDDS, strategy=rules, initial_soc_frac=0.32)
+    assert result.soc_in_window and result.battery_limit_steps == 0
+    assert abs(result.audit.relative_residual) <= 1e-9 and result.unmet.n_steps == 0
+    assert result.soc_final_frac <= pack.soc_min_frac + 0.005
+    assert abs(result.nec_frac) <= 0.02
+
+
 @pytest.mark.parametrize(
     ("arch", "cycle", "soc0"), [("series", "wltc3b", 0.32), ("p2", "wltc3b", 0.35)]
 )

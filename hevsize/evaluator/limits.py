@@ -20,9 +20,10 @@ and a step taken back to the strategy's point less):
   drawing least, where it delivers more) at a wheel force scaled down by regula falsi
   until the terminal power meets the limit; the force not delivered is a deficit
   (`unmet`). With the strategy's candidates every step whose chosen point draws is
-  re-evaluated so (at rest too); for the rules' fresh candidates, a step cut so that it
-  draws less than the limit of the SOC a later pass leaves it (`_slack_rows`) is taken
-  back to the rules' point and held to the limit again;
+  re-evaluated so (at rest too); the rules' fresh candidates re-evaluate the steps
+  flagged on the trace whose point exceeds the fixed point's limit, and a step cut so
+  that it draws less than the limit of the SOC a later pass leaves it (`_slack_rows`) is
+  taken back to the rules' point and held to the limit again;
 - traction steps over the charge limit, and steps at rest (series charging) over it
   (`Repair`; for a strategy without candidates, the standstill candidates): among the
   candidates charging no more than the limit, the one charging closest to it (deficits
@@ -462,7 +463,15 @@ def _repair_passes(
                 _shed_settle(points, power),
                 points,
                 (regen, fixed_power[regen]),
+                own_first=rescale is None,
             )
+            if rescale is None:
+                # The rules' repair has fresh candidates, not the rules' point: a step
+                # whose present point (the rules' own, or an earlier pass's repair) is
+                # within the limit of the SOC the fixed point gives it keeps it.
+                keep = power[traction] <= limit
+                traction, limit, floor = traction[~keep], limit[~keep], floor[~keep]
+        if repair is not None and traction.size:
             new = _within_discharge(repair, points, traction, limit, start_w[traction])
             cut = new["deficit_force_n"] > _rows_of(original, traction)["deficit_force_n"] + 1e-9
             scaled = np.union1d(np.setdiff1d(scaled, traction), traction[cut])
@@ -616,6 +625,7 @@ def _traction_limits(
     shed: Levels,
     present: OperatingPoints,
     regen: tuple[IntArray, FloatArray],
+    own_first: bool = False,
 ) -> tuple[FloatArray, FloatArray]:
     """The discharge limits of the traction steps `rows` at the SOC their repairs leave
     them [W, terminal], and the least each can draw with its chosen candidate (at zero
@@ -634,6 +644,12 @@ def _traction_limits(
     `_shed_settle`), and every regenerating step of `regen` its own power held to the
     charge limit (as `_braking_at_actual_limits` will hold it; on the trace of the points
     it was cut at the limits of a SOC the repairs no longer leave it).
+
+    With `own_first` (the rules, whose repair's candidates are fresh: its "chosen" one is
+    a repair, not the rules' point), a step's own power in the fixed point is its
+    `present` one, and over the limit it takes the repair's chosen candidate where that
+    fits (then, as above, the others); the caller repairs only the steps whose present
+    point exceeds the limit there.
 
     This is the causal repair: a step is repaired only where its chosen point exceeds the
     limit of the SOC the steps before it, repaired, leave it. Read off the trace of the
@@ -672,13 +688,17 @@ def _traction_limits(
         # more (in full where it fits), then another candidate delivering as much, then
         # the present point where it delivers strictly more.
         taken, deficit = np.full(k.size, np.nan), choice.deficit_at(k, lim)
-        fits = least.full_w[k] <= lim
-        more = least.feasible[k] & (least.deficit_at(k, lim) < deficit - 1e-6)
-        taken = np.where(more & fits, least.full_w[k], taken)
-        deficit = np.where(more, least.deficit_at(k, lim), deficit)
+        # (Where the repair's chosen candidate fits, it, as `_within_discharge` has it:
+        # only with `own_first`, where the step's own power is not that candidate's.)
+        cut = choice.full_w[k] > lim
+        taken = np.where(cut, taken, choice.full_w[k])
+        least_deficit = least.deficit_at(k, lim)
+        more = cut & least.feasible[k] & (least_deficit < deficit - 1e-6)
+        taken = np.where(more & (least.full_w[k] <= lim), least.full_w[k], taken)
+        deficit = np.where(more, least_deficit, deficit)
         if level_of is not None:
             other_w, other_deficit = level_of(k, lim - start_w[k])
-            other = ~np.isnan(other_w) & (other_deficit <= deficit + 1e-9)
+            other = cut & ~np.isnan(other_w) & (other_deficit <= deficit + 1e-9)
             taken = np.where(other, other_w + start_w[k], taken)
             deficit = np.where(other, other_deficit, deficit)
         kept = (present_w[k] <= lim) & (present_deficit[k] < deficit - 1e-9)
@@ -686,7 +706,8 @@ def _traction_limits(
         return out
 
     chosen_power = power.copy()
-    chosen_power[rows] = choice.full_w[rows]
+    if not own_first:
+        chosen_power[rows] = choice.full_w[rows]
     chosen_power[regen[0]] = regen[1]
     _, soc = limited_powers(
         pack,
