@@ -15,15 +15,16 @@ and a step taken back to the strategy's point less):
 - traction steps over the discharge limit (when the strategy can re-evaluate its choice,
   `Repair`), held to it causally: which steps are over, and their limits, come from one
   fixed point of the SOC with the points the repair will give them (`_traction_limits`):
-  the strategy's least-fuel candidate within the limit where one delivers as much (at
-  the bottom of the SOC window, a hybrid's engine), else the chosen candidate (or the one
-  drawing least, where it delivers more) at a wheel force scaled down by regula falsi
-  until the terminal power meets the limit; the force not delivered is a deficit
-  (`unmet`). With the strategy's candidates every step whose chosen point draws is
-  re-evaluated so (at rest too); the rules' fresh candidates re-evaluate the steps
-  flagged on the trace whose point exceeds the fixed point's limit, and a step cut so
-  that it draws less than the limit of the SOC a later pass leaves it (`_slack_rows`) is
-  taken back to the rules' point and held to the limit again;
+  the chosen point where it fits; else the chosen candidate (or the one drawing least,
+  where it delivers more) at a wheel force scaled down by regula falsi until the terminal
+  power meets the limit, the force not delivered being a deficit (`unmet`), or the
+  strategy's least-fuel candidate within the limit where that delivers as much (at the
+  bottom of the SOC window, a hybrid's engine). With the strategy's candidates every
+  step whose chosen point draws is re-evaluated so (at rest too); the rules' fresh
+  candidates re-evaluate the steps flagged on the trace whose point exceeds the fixed
+  point's limit, and a step cut so that it draws less than the limit of the SOC a later
+  pass leaves it (`_slack_rows`) is taken back to the rules' point and held to the limit
+  again;
 - traction steps over the charge limit, and steps at rest (series charging) over it
   (`Repair`; for a strategy without candidates, the standstill candidates): among the
   candidates charging no more than the limit, the one charging closest to it (deficits
@@ -106,6 +107,8 @@ Picks = Callable[[IntArray, FloatArray], tuple[FloatArray, FloatArray]]
 #: Trace, given the chosen points (terminal power with the engine starts included).
 Tracer = Callable[[OperatingPoints], tuple[FloatArray, BatteryTrace]]
 
+#: No steps.
+_NONE: IntArray = np.zeros(0, np.intp)
 #: Fixed-point passes (trace, re-evaluate the steps beyond a limit).
 _PASSES = 16
 #: Rounds of shedding and passes again (`enforce_battery_limits`).
@@ -374,7 +377,7 @@ def _repair_passes(
         # raised: back to the strategy's point, and held to the limit again if over it.
         # (With the strategy's candidates, each pass's fixed point re-evaluates every step
         # whose chosen point draws from that point anyway.)
-        slack = _slack_rows(pack, steps, power, tr, scaled if rescale is None else stuck[:0])
+        slack = _slack_rows(pack, steps, power, tr, scaled if rescale is None else _NONE)
         restored = bool(slack.size)
         if restored:
             points = _replace_rows(points, slack, _rows_of(original, slack))
