@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 from hevsize.components.battery import AH_TO_C
 from hevsize.evaluator.audit import EnergyAudit, energy_audit
 from hevsize.evaluator.axes import COST_FIELDS
-from hevsize.evaluator.battery_path import WINDOW_TOL_FRAC, BatteryTrace, battery_trace
+from hevsize.evaluator.battery_path import BatteryTrace, battery_trace, within_window
 from hevsize.evaluator.candidates import CandidateSet
 from hevsize.evaluator.limits import Repair, Tracer, enforce_battery_limits, started_by_limits
 from hevsize.evaluator.paths import Powertrain, Steps
@@ -333,14 +333,7 @@ def _result(
         braking_mode, np.maximum(-(arrays["front_force_n"] + arrays["rear_force_n"]) * v, 0.0), 0.0
     )
     braking_j = float(np.sum(braking * dt))
-    in_window = (
-        True
-        if pack is None
-        else bool(
-            soc.min() >= pack.soc_min_frac - WINDOW_TOL_FRAC
-            and soc.max() <= pack.soc_max_frac + WINDOW_TOL_FRAC
-        )
-    )
+    in_window = True if pack is None else within_window(pack, soc)
     return CycleResult(
         cycle_name=steps.cycle_name,
         vehicle_name=veh.name,

@@ -33,6 +33,15 @@ _WINDOW = 32
 WINDOW_TOL_FRAC = 1e-9
 
 
+def within_window(pack: BatteryPack, soc_frac: FloatArray) -> bool:
+    """Whether a SOC trace stays in the pack's window, to the rounding margin
+    `WINDOW_TOL_FRAC` (`CycleResult.soc_in_window`)."""
+    return bool(
+        np.min(soc_frac) >= pack.soc_min_frac - WINDOW_TOL_FRAC
+        and np.max(soc_frac) <= pack.soc_max_frac + WINDOW_TOL_FRAC
+    )
+
+
 @dataclass(frozen=True)
 class ReferenceBattery:
     """Battery quantities of candidate terminal powers at the reference SOC."""
@@ -272,6 +281,7 @@ def limited_powers(
             lo = pack.max_charge_power_in_window_w(soc, dt)
             return np.clip(power, lo, pack.max_discharge_power_in_window_w(soc, dt))
         pick = rows if at is None else np.flatnonzero(selected[at])
+        offset = 0 if at is None or at.start is None else at.start
         out = power.copy()
         if charge_rows is not None:
             both = np.flatnonzero(charged if at is None else charged[at])
@@ -288,7 +298,7 @@ def limited_powers(
                 return out
             over = own < lo
             if np.any(over):
-                steps = pick[over] + (0 if at is None or at.start is None else at.start)
+                steps = pick[over] + offset
                 own[over] = settle(steps, lo[over])
             out[pick] = own
             return out
@@ -296,7 +306,7 @@ def limited_powers(
         own = power[pick]
         over = own > limit
         if settle is not None and np.any(over):
-            steps = pick[over] + (0 if at is None or at.start is None else at.start)
+            steps = pick[over] + offset
             taken = settle(steps, limit[over])
             own[over] = np.where(np.isnan(taken), limit[over], taken)
         else:

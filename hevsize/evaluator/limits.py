@@ -269,8 +269,7 @@ def _shed_accessories(
     if not np.any(low):
         return points, False
     shape = power.shape
-    drawing, idle = _sheddable(points, shape)
-    idle_w = np.asarray(sum(np.broadcast_to(v, shape) for v in idle.values()))
+    drawing, idle, idle_w = _sheddable(points, shape)
     aux = np.array(np.broadcast_to(points["aux_electrical_w"], shape), dtype=float)
     first = int(np.argmax(low))
     rows = first + np.flatnonzero(power[first:] > 0.0)
@@ -284,7 +283,7 @@ def _shed_accessories(
         float(tr.soc_frac[0]),
         rows,
         side="discharge",
-        settle=_shed_settle(points, power),
+        settle=_shed_settle(power, idle_w, aux),
     )
     cut = power > clipped
     arrays = dict(points.arrays)
@@ -312,11 +311,11 @@ def _shed_accessories(
 
 def _sheddable(
     points: OperatingPoints, shape: tuple[int, ...]
-) -> tuple[dict[str, BoolArray], dict[str, FloatArray]]:
+) -> tuple[dict[str, BoolArray], dict[str, FloatArray], FloatArray]:
     """What `_shed_accessories` may switch off: per e-axle machine, the braking steps where
-    it draws (its loss over its light regeneration), and per machine, its no-load draw
-    [W] where it is at zero torque or so drawing (>= 0, so the fields keep adding up to
-    the terminal power)."""
+    it draws (its loss over its light regeneration); per machine, its no-load draw [W]
+    where it is at zero torque or so drawing (>= 0, so the fields keep adding up to the
+    terminal power); and those draws summed per step [W]."""
     braking = np.asarray(points["mode"] == Mode.braking)
     drawing = {
         m: braking
@@ -334,16 +333,16 @@ def _sheddable(
         )
         for m in _MACHINES
     }
-    return drawing, idle
+    idle_w = np.asarray(sum(np.broadcast_to(v, shape) for v in idle.values()), dtype=float)
+    return drawing, idle, idle_w
 
 
-def _shed_settle(points: OperatingPoints, power: FloatArray) -> Levels:
+def _shed_settle(power: FloatArray, idle_w: FloatArray, aux: FloatArray) -> Levels:
     """``settle(steps, limit_w)``: the terminal power [W] `_shed_accessories` leaves steps
-    over their discharge limit `limit_w`: the machine draws it switches off (all of them),
-    then the accessories down to the limit, no further."""
-    _, idle = _sheddable(points, power.shape)
-    bare = power - sum(np.broadcast_to(v, power.shape) for v in idle.values())
-    aux = np.broadcast_to(points["aux_electrical_w"], power.shape)
+    over their discharge limit `limit_w`: the machine draws it switches off (all of them,
+    `idle_w` per step, `_sheddable`), then the accessories (`aux`) down to the limit, no
+    further."""
+    bare = power - idle_w
 
     def settle(at: IntArray, limit_w: FloatArray) -> FloatArray:
         return np.where(bare[at] <= limit_w, bare[at], np.maximum(limit_w, bare[at] - aux[at]))
@@ -463,7 +462,11 @@ def _repair_passes(
                 traction,
                 repair,
                 start_w,
-                _shed_settle(points, power),
+                _shed_settle(
+                    power,
+                    _sheddable(points, power.shape)[2],
+                    np.broadcast_to(points["aux_electrical_w"], power.shape),
+                ),
                 points,
                 (regen, fixed_power[regen]),
                 own_first=rescale is None,

@@ -15,7 +15,7 @@ from hevsize.evaluator.assemble import (
     delta_charge_c,
     terminal_power_w,
 )
-from hevsize.evaluator.battery_path import WINDOW_TOL_FRAC, BatteryTrace, limited_powers
+from hevsize.evaluator.battery_path import BatteryTrace, limited_powers, within_window
 from hevsize.evaluator.candidates import CandidateSet, candidate_sets
 from hevsize.evaluator.dwell import EngineHold, GearHold
 from hevsize.evaluator.ecms import (
@@ -274,10 +274,7 @@ def _charge_sustaining(
     )
     # (Within the rounding margin `CycleResult.soc_in_window` allows: the limits hold a
     # trace at the bottom of the window there, and the guard redid such runs from scratch.)
-    inside = bool(
-        final.soc.min() >= pack.soc_min_frac - WINDOW_TOL_FRAC
-        and final.soc.max() <= pack.soc_max_frac + WINDOW_TOL_FRAC
-    )
+    inside = within_window(pack, final.soc)
     if not inside and params.window_guard_gain_p > 0.0 and not np.any(window == 0):
         soc_target = pack.mid_window_soc_frac
         choices, timed = adaptive_ecms_loop(
