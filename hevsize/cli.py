@@ -151,16 +151,28 @@ def _render_rows(rows: list[dict[str, Any]], fmt: OutputFormat, title: str) -> N
         sys.stdout.write(pd.DataFrame(rows).to_csv(index=False))
         return
     table = Table(title=title, title_justify="left")
-    for key in rows[0] if rows else []:
-        table.add_column(_header(key), justify="left" if key in _TEXT_COLUMNS else "right")
-    for row in rows:
+    cells = [[_cell(value) for value in row.values()] for row in rows]
+    needed = 1  # the left border; each column adds its padding and right border (3)
+    for i, key in enumerate(rows[0] if rows else []):
+        header = _header(key)
+        # Never truncate a number or a header with an ellipsis: a column is as wide as its
+        # longest cell and header line (text longer than `_MAX_CELL_WIDTH` wraps).
+        width = min(
+            max([len(w) for w in header.split("\n")] + [len(c[i]) for c in cells]), _MAX_CELL_WIDTH
+        )
+        needed += width + 3
+        justify = "left" if key in _TEXT_COLUMNS else "right"
+        table.add_column(header, justify=justify, min_width=width)
+    for row_cells in cells:
         # Text, not markup: formulas in the sizing trace hold square brackets.
-        table.add_row(*(Text(_cell(value)) for value in row.values()))
-    # Never truncate numbers with an ellipsis: give wide tables the room they need.
-    Console(highlight=False, width=max(stdout.width, _MIN_TABLE_WIDTH)).print(table)
+        table.add_row(*(Text(c) for c in row_cells))
+    # Give wide tables the room they need rather than squeezing their columns.
+    Console(highlight=False, width=max(stdout.width, _MIN_TABLE_WIDTH, needed)).print(table)
 
 
 _MIN_TABLE_WIDTH = 160
+#: Widest column kept on one line [characters]: longer text (descriptions, sources) wraps.
+_MAX_CELL_WIDTH = 40
 _TEXT_COLUMNS = {
     "cycle",
     "name",

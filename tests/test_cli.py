@@ -201,6 +201,24 @@ def test_evaluate_prints_a_row_per_cycle_and_writes_csvs(tmp_path: Path) -> None
     ]
 
 
+def test_evaluate_table_shows_every_figure_in_full() -> None:
+    # 16 columns do not fit the 160-character minimum width: before, rich cut the audit
+    # residual to "1.296e…" and the headers to "distan…". Every cell and header line of
+    # the JSON rows must appear whole in the table.
+    spec = str(SPECS / "vehicle_p2_p4_hybrid_suv.yaml")
+    args = ["evaluate", spec, "-c", "udds", "-c", "hwfet"]
+    table = runner.invoke(app, args)
+    assert table.exit_code == 0, table.output
+    assert "…" not in table.stdout
+    rows = json.loads(runner.invoke(app, [*args, "--format", "json"]).stdout)
+    for row in rows:
+        for value in row.values():
+            if isinstance(value, float) and value == value:  # not NaN
+                text = f"{value:,.4g}" if abs(value) < 1e4 else f"{value:,.0f}"
+                assert text in table.stdout
+    assert "audit residual" in table.stdout and "fuel soc corrected" in table.stdout
+
+
 def test_evaluate_shows_both_fuels_and_a_dash_where_one_does_not_apply() -> None:
     spec = str(SPECS / "vehicle_p2_p4_hybrid_suv.yaml")
     ecms = runner.invoke(app, ["evaluate", spec, "-c", "udds", "--format", "json"])
