@@ -161,8 +161,9 @@ def _render_rows(rows: list[dict[str, Any]], fmt: OutputFormat, title: str) -> N
             max([len(w) for w in header.split("\n")] + [len(c[i]) for c in cells]), _MAX_CELL_WIDTH
         )
         needed += width + 3
-        justify = "left" if key in _TEXT_COLUMNS else "right"
-        table.add_column(header, justify=justify, min_width=width)
+        table.add_column(
+            header, justify="left" if key in _TEXT_COLUMNS else "right", min_width=width
+        )
     for row_cells in cells:
         # Text, not markup: formulas in the sizing trace hold square brackets.
         table.add_row(*(Text(c) for c in row_cells))
