@@ -42,8 +42,8 @@ from hevsize.vehicle import Architecture, Vehicle
 #: Largest number of charge-depleting repetitions before giving up [-]: 60 UDDS
 #: repetitions are 720 km, beyond any plug-in hybrid's electric range.
 MAX_CD_REPETITIONS = 60
-#: SOC margin above the CS SOC that still counts as "reached" [-] (the SOC-window check's
-#: order of magnitude; the CS SOC itself is reached exactly by the strategies' switch).
+#: SOC margin above the CS SOC that still counts as "reached" by a strategy without a
+#: recorded switch, where the engine ran [-] (the SOC-window check's order of magnitude).
 CS_REACHED_TOLERANCE_FRAC = 1e-3
 #: The cycles of the city/highway combination.
 CITY_CYCLE, HIGHWAY_CYCLE = "udds", "hwfet"
@@ -166,12 +166,28 @@ def _cycle_energy(vehicle: Vehicle, name: str, strategy: str | StrategyParams) -
 
 
 def _reached_cs(vehicle: Vehicle, run: CycleResult) -> bool:
-    """The SOC of `run` came down to the CS SOC at some step: the repetition is the
-    transitional cycle. Its lowest SOC, not its last: once charge sustaining, the strategy
-    holds the SOC about the target within its NEC tolerance and may end a few tenths of a
-    per cent above it (a repetition that starts there would otherwise count as depleting)."""
+    """The repetition `run` is the transitional cycle: charge sustaining began in it (SAE
+    J1711: the cycle in which the vehicle changes from charge-depleting to charge-sustaining
+    operation).
+
+    ECMS records its switch (``diagnostics["cd_end_time_s"]``, None where the SOC never
+    came down to the CS SOC). Otherwise (the rules, a fixed ``s``) the SOC decides: its
+    lowest value, not its last (once charge sustaining, the SOC is held about the target
+    and may end a few tenths of a per cent above it), at the CS SOC, or within
+    `CS_REACHED_TOLERANCE_FRAC` above it where the engine ran in the repetition. (A
+    repetition whose lowest SOC came within the tolerance on electricity alone is charge
+    depleting: a sized plug-in's second WLTC 3b, from 0.588 down to 0.185999 against the CS
+    SOC 0.185 and ending at 0.204 without fuel, was taken as transitional, which gave a CD
+    cycle range of 46.5 km instead of 69.8 km and a UF of 51 % instead of 64 %.)
+    """
     cs_soc = vehicle.cs_soc_frac
-    return cs_soc is not None and run.soc_min_frac <= cs_soc + CS_REACHED_TOLERANCE_FRAC
+    if cs_soc is None:
+        return False
+    if "cd_end_time_s" in run.diagnostics:
+        return run.diagnostics["cd_end_time_s"] is not None
+    if run.soc_min_frac <= cs_soc:
+        return True
+    return run.soc_min_frac <= cs_soc + CS_REACHED_TOLERANCE_FRAC and run.fuel_mass_kg > 0.0
 
 
 def _charge_depleting_runs(

@@ -56,7 +56,22 @@ def test_the_transitional_cycle_is_the_one_whose_soc_reaches_the_cs_soc() -> Non
         assert last.soc_min_frac <= cs_soc + CS_REACHED_TOLERANCE_FRAC
         assert last.diagnostics["cd_end_time_s"] is not None  # ECMS switched to CS in it
         assert _reached_cs(vehicle, replace(last, soc_final_frac=cs_soc + 0.011))
-        assert not _reached_cs(vehicle, replace(last, soc_min_frac=cs_soc + 0.002))
+        # A repetition ECMS ran charge depleting throughout is not transitional, even where
+        # its lowest SOC came within the tolerance of the CS SOC on electricity alone (a
+        # sized plug-in's second WLTC 3b: 0.588 -> 0.204, lowest 0.185999, no fuel; taken
+        # as transitional, its CD cycle range was 46.5 km instead of 69.8 km).
+        first = runs[0]
+        assert first.diagnostics["cd_end_time_s"] is None
+        assert not _reached_cs(vehicle, replace(first, soc_min_frac=cs_soc + 1e-6))
+        # Without a recorded switch (rules, a fixed s): the SOC at the CS SOC, or within
+        # the tolerance above it where the engine ran.
+        rules = replace(first, diagnostics={}, fuel_mass_kg=0.0)
+        assert _reached_cs(vehicle, replace(rules, soc_min_frac=cs_soc))
+        assert not _reached_cs(vehicle, replace(rules, soc_min_frac=cs_soc + 1e-6))
+        assert _reached_cs(vehicle, replace(rules, soc_min_frac=cs_soc + 1e-6, fuel_mass_kg=0.1))
+        assert not _reached_cs(
+            vehicle, replace(rules, soc_min_frac=cs_soc + 0.002, fuel_mass_kg=0.1)
+        )
 
 
 def test_bev_grid_energy_restores_the_chemical_energy_drawn() -> None:
