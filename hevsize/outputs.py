@@ -132,10 +132,17 @@ def check_output_dir(target: str | Path, *, force: bool = False) -> None:
     if resolved == here or resolved in here.parents:
         problem = "is the working folder or contains it; give the output a folder of its own"
         raise InputError(located(str(target), None, problem))
+    # Anything but a folder is refused, not only a regular file: a device, a FIFO, a socket
+    # or a symbolic link to one of them would be moved aside and deleted by the swap (an
+    # evaluate run with `-o /dev/null`, as root, replaced the null device by its folder).
     if target.is_file():
         raise InputError(located(str(target), None, "exists and is a file, not a folder"))
+    if (target.exists() or target.is_symlink()) and not target.is_dir():
+        raise InputError(located(str(target), None, "exists and is not a folder"))
     if any(parent.is_file() for parent in target.parents):
         raise InputError(located(str(target), None, "a parent of the folder is a file"))
+    if any(parent.exists() and not parent.is_dir() for parent in target.parents):
+        raise InputError(located(str(target), None, "a parent of the folder is not a folder"))
     if target.is_dir() and not force and not (target / MARKER).exists() and any(target.iterdir()):
         raise InputError(
             located(

@@ -30,6 +30,29 @@ def test_the_working_folder_or_one_containing_it_is_never_an_output(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["work"]
 
 
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="POSIX FIFOs")
+def test_nothing_but_a_folder_is_ever_replaced(tmp_path: Path) -> None:
+    # `evaluate -o /dev/null` passed the "is a file" check (a device is not a regular
+    # file), and the swap moved the device aside and deleted it, leaving a folder named
+    # /dev/null. A FIFO, and a symbolic link to one or to nowhere, stand in for the device.
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    (tmp_path / "link").symlink_to(fifo)
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    for name in ("pipe", "link", "dangling"):
+        target = tmp_path / name
+        for force in (False, True):
+            with (
+                pytest.raises(InputError, match="exists and is not a folder"),
+                atomic_output_dir(target, force=force) as staging,
+            ):
+                (staging / "summary.csv").write_text("x\n", encoding="utf-8")
+    with pytest.raises(InputError, match="a parent of the folder is not a folder"):
+        check_output_dir(fifo / "report", force=True)
+    assert fifo.exists() and not fifo.is_dir() and not fifo.is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling", "link", "pipe"]
+
+
 def test_sigterm_while_writing_removes_the_staging_folder(tmp_path: Path) -> None:
     # `timeout` sends SIGTERM: Python's default dies at once and left `.out.tmp-*` behind.
     script = (
