@@ -20,6 +20,7 @@ from hevsize.metrics import (
     charge_depleting_range,
     combined_metrics,
     cycle_metrics,
+    equivalent_all_electric_range_m,
     grid_ac_energy_j,
     harmonic_per_quantity,
     load_energy_factors,
@@ -412,6 +413,25 @@ def test_plugin_metrics_weight_fuel_and_grid_energy() -> None:
     assert phev.cs_fuel_l_per_100km == cs.fuel_l_per_100km
     # A UF-weighted city and highway result combine 55/45 like any other.
     assert combined_metrics(phev, phev).fuel_l_per_100km == pytest.approx(phev.fuel_l_per_100km)
+
+
+def test_equivalent_all_electric_range_by_hand() -> None:
+    # Three UDDS CD cycles (R_cdc = 3 x 11 990 m = 35 970 m) burning 0 + 0 + 0.3 kg; the CS
+    # cycle burns 0.45 kg over 11 990 m. FC_CD / FC_CS = (0.3 / 35 970) / (0.45 / 11 990)
+    # = 0.2222, so R_eaer = 35 970 x (1 - 0.2222) = 35 970 - 0.3 x 11 990 / 0.45 = 27 976.7 m:
+    # the transitional cycle's fuel is worth 2/3 of a UDDS at the CS consumption.
+    cd = [_phev_cd_cycle(2.0, 0.0), _phev_cd_cycle(2.0, 0.0), _phev_cd_cycle(0.7, 0.3)]
+    cs = cycle_metrics(UDDS_M, 0.45, E0, 0.0, charger_efficiency_frac=0.88)
+    phev = plugin_metrics(cd, cs)
+    assert abs(UDDS_M - 11_990.0) < 15.0  # the trace's own distance, 11.99 km
+    expected = 3 * UDDS_M - 0.3 * UDDS_M / 0.45
+    assert phev.equivalent_all_electric_range_m == pytest.approx(expected, rel=1e-12)
+    assert phev.equivalent_all_electric_range_m < phev.cd_cycle_range_m
+    # Limits: all-electric CD cycles give R_cdc; CD fuel beyond the CS rate gives 0; no CS
+    # fuel (nothing to compare with) NaN.
+    assert equivalent_all_electric_range_m(5e4, 0.0, 0.45, UDDS_M) == 5e4
+    assert equivalent_all_electric_range_m(5e4, 5.0, 0.45, UDDS_M) == 0.0
+    assert math.isnan(equivalent_all_electric_range_m(5e4, 0.0, 0.0, UDDS_M))
 
 
 def test_plugin_metrics_without_cd_cycles_is_the_cs_result() -> None:

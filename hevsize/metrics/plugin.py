@@ -334,7 +334,11 @@ class PluginMetrics:
     n_cd_cycles
         CD cycles including the transitional one, :math:`N`.
     cd_cycle_range_m
-        :math:`R_{cdc}`, the distance of the CD cycles [m].
+        :math:`R_{cdc}`, the distance of the CD cycles [m], the transitional one included
+        (it burns fuel once charge sustaining: not an electric range).
+    equivalent_all_electric_range_m
+        :math:`R_{eaer} = R_{cdc} (1 - FC_{CD} / FC_{CS})` [m] (`equivalent_all_electric_range_m`
+        the function): the part of :math:`R_{cdc}` the battery's energy stands for.
     utility_factor_frac
         :math:`UF(R_{cdc})` [-].
     uf_increments_frac
@@ -353,6 +357,7 @@ class PluginMetrics:
     uf_curve: str
     n_cd_cycles: int
     cd_cycle_range_m: float
+    equivalent_all_electric_range_m: float
     utility_factor_frac: float
     uf_increments_frac: tuple[float, ...]
     cd_fuel_mass_kg: float
@@ -370,6 +375,26 @@ class PluginMetrics:
     mpg_us: float
     km_per_l: float
     mpge: float
+
+
+def equivalent_all_electric_range_m(
+    cd_cycle_range_m: float, cd_fuel_mass_kg: float, cs_fuel_mass_kg: float, cs_distance_m: float
+) -> float:
+    """Equivalent all-electric range of a blended plug-in [m].
+
+    ``R_eaer = R_cdc (1 - FC_CD / FC_CS)`` with ``FC_CD`` the fuel per distance of the whole
+    CD sequence (``m_CD / R_cdc``) and ``FC_CS`` that of the charge-sustaining cycle: the
+    distance the CD sequence's fuel saving is worth at the CS consumption: the equivalent
+    all-electric range of SAE J1711 (2010) for blended plug-ins, in the form of Duoba,
+    Carlson and Wu, "Test procedure development for 'blended type' plug-in hybrid
+    vehicles", SAE 2008-01-0457 (J1711's own text not reached to compare). Fuel mass or
+    volume give the same ratio for one fuel. Clamped to ``[0, R_cdc]``; NaN where the CS
+    cycle burns no fuel.
+    """
+    if not cs_fuel_mass_kg > 0.0 or not cs_distance_m > 0.0:
+        return float("nan")
+    saved_m = cd_fuel_mass_kg * cs_distance_m / cs_fuel_mass_kg  # CS distance of the CD fuel
+    return float(min(max(cd_cycle_range_m - saved_m, 0.0), cd_cycle_range_m))
 
 
 def _check_same_fuel(cd_cycles: Sequence[CycleMetrics], cs: CycleMetrics) -> None:
@@ -398,13 +423,17 @@ def plugin_metrics(
     fuel_wh, grid_wh = weigh("fuel_energy_wh_per_km"), weigh("grid_ac_wh_per_km")
     with np.errstate(divide="ignore"):
         km_per_l = float(np.divide(100.0, l_per_100km))
+    cd_range_m, cd_fuel_kg = float(sum(distances)), float(sum(c.fuel_mass_kg for c in cd_cycles))
     return PluginMetrics(
         uf_curve=curve,
         n_cd_cycles=len(cd_cycles),
-        cd_cycle_range_m=float(sum(distances)),
+        cd_cycle_range_m=cd_range_m,
+        equivalent_all_electric_range_m=equivalent_all_electric_range_m(
+            cd_range_m, cd_fuel_kg, cs.fuel_mass_kg, cs.distance_m
+        ),
         utility_factor_frac=float(increments.sum()),
         uf_increments_frac=tuple(float(i) for i in increments),
-        cd_fuel_mass_kg=float(sum(c.fuel_mass_kg for c in cd_cycles)),
+        cd_fuel_mass_kg=cd_fuel_kg,
         cd_grid_ac_energy_j=float(sum(c.grid_ac_energy_j for c in cd_cycles)),
         cs_fuel_l_per_100km=cs.fuel_l_per_100km,
         cs_mpg_us=cs.mpg_us,
