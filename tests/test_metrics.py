@@ -216,10 +216,13 @@ def test_wtw_ghg_and_petroleum_gasoline_hand_case() -> None:
 
 
 def test_wtw_for_grid_electricity() -> None:
-    # 200 Wh/km AC x 390.0 g/kWh (EIA 2022) = 78.0 g/km; petroleum 200 x 0.00542 = 1.084 Wh/km.
+    # 200 Wh/km AC at the wall. EIA 2022: 390.0 g CO2 and 0.00542 petroleum per kWh
+    # generated, 5 % lost in transmission and distribution, so per kWh at the wall
+    # 390.0 / 0.95 = 410.526 g/kWh and 0.00542 / 0.95 = 0.0057053: 82.105 g/km and
+    # 1.14105 Wh/km.
     bev = cycle_metrics(10_000.0, 0.0, E10, 1.8 * KWH_TO_J, charger_efficiency_frac=0.9)
-    assert bev.wtw_ghg_g_per_km == pytest.approx(78.0, rel=1e-9)
-    assert bev.petroleum_wh_per_km == pytest.approx(1.084, rel=1e-9)
+    assert bev.wtw_ghg_g_per_km == pytest.approx(82.10526, rel=1e-6)
+    assert bev.petroleum_wh_per_km == pytest.approx(1.141053, rel=1e-6)
 
 
 def test_e10_ghg_blends_gasoline_and_corn_ethanol_by_energy() -> None:
@@ -248,7 +251,13 @@ def test_e10_ghg_blends_gasoline_and_corn_ethanol_by_energy() -> None:
 def test_factor_overrides_and_errors() -> None:
     factors = load_energy_factors(overrides={"grid": {"ghg": 100.0, "petroleum": 0.0}})
     assert (factors.grid_ghg_g_per_kwh, factors.grid_petroleum_frac) == (100.0, 0.0)
-    assert load_energy_factors("us_egrid2021").grid_ghg_g_per_kwh == pytest.approx(386.6)
+    # eGRID2021: 386.6 g/kWh generated / 0.95 delivered.
+    egrid = load_energy_factors("us_egrid2021").grid_ghg_g_per_kwh
+    assert egrid == pytest.approx(386.6 / 0.95, rel=1e-12)
+    # An override is a figure at the wall, the other grid factor keeps its delivery loss.
+    only_ghg = load_energy_factors(overrides={"grid": {"ghg": 100.0}})
+    assert only_ghg.grid_ghg_g_per_kwh == 100.0
+    assert only_ghg.grid_petroleum_frac == pytest.approx(0.00542 / 0.95, rel=1e-12)
     with pytest.raises(InputError, match="unknown grid 'mars'"):
         load_energy_factors("mars")
     with pytest.raises(InputError, match="unknown key"):
@@ -268,7 +277,7 @@ def test_energy_factor_registry_every_factor_has_unit_and_source() -> None:
     assert set(fuels) == set(FUELS), "every registered fuel has factors and no more"
     assert table["default_grid"] in grids
     entries = [fuels[f][k] for f in fuels if "blend_vol_frac" not in fuels[f] for k in fuels[f]]
-    entries += [grids[g][k] for g in grids for k in ("ghg", "petroleum")]
+    entries += [grids[g][k] for g in grids for k in ("ghg", "petroleum", "delivery_loss")]
     for entry in entries:
         assert entry["unit"] and entry["source"] and entry["basis"], entry
         assert isinstance(entry["verified"], bool) and "note" in entry

@@ -1,8 +1,11 @@
 """Well-to-wheel GHG and petroleum factors: the table ``hevsize/data/energy_factors.json``.
 
 Each factor in the table carries its value, unit, basis, source and a ``verified`` flag (see
-the table's ``notes``). Fuel factors are per MJ of the fuel's lower heating value; grid
-factors are per kWh of electricity drawn from the grid (AC, at the wall). Blends (E10, E85,
+the table's ``notes``). Fuel factors are per MJ of the fuel's lower heating value. Grid
+factors are given in the table per kWh generated, with the grid's delivery loss (its
+``delivery_loss``, U.S. EIA: ~5 % in transmission and distribution); `EnergyFactors` holds
+them per kWh drawn from the grid (AC, at the wall), ``f / (1 - loss)``, as the metrics
+count the grid energy there. A grid override is taken as a figure at the wall. Blends (E10, E85,
 B20) take the mean of their components' factors weighted by each component's share of the
 blend's LHV energy, computed from the volumetric recipe and the `Fuel` table:
 
@@ -42,6 +45,7 @@ MJ_TO_J: float = 1.0e6
 _GHG_FUEL_UNITS = {"g CO2e/MJ": KWH_TO_J / MJ_TO_J}
 _GHG_GRID_UNITS = {"g CO2/kWh": 1.0, "g CO2e/kWh": 1.0}
 _FRAC_UNITS = {"MJ/MJ": 1.0}
+_LOSS_UNITS = {"kWh/kWh": 1.0}
 
 
 @dataclass(frozen=True)
@@ -155,11 +159,32 @@ def _grid_factors(
         )
     _check_keys(override, {"ghg", "petroleum"}, "energy_factors.grid")
     entry = table["grids"][name]
-    ghg = _value(_merged(entry["ghg"], override.get("ghg")), _GHG_GRID_UNITS, f"grids.{name}")
-    petroleum = _value(
-        _merged(entry["petroleum"], override.get("petroleum")), _FRAC_UNITS, f"grids.{name}"
-    )
-    return (name if not override else f"{name} (overridden)"), ghg, petroleum
+    where = f"grids.{name}"
+    # The table's grid factors are per kWh generated; the metrics count kWh at the wall.
+    loss = _value(entry["delivery_loss"], _LOSS_UNITS, f"{where}.delivery_loss")
+    if loss is None or not 0.0 <= loss < 1.0:
+        raise InputError(located(FACTORS_FILE, f"{where}.delivery_loss", "must be in [0, 1)"))
+    at_wall = {
+        kind: override[kind] if kind in override else _delivered(entry[kind], units, loss, where)
+        for kind, units in (("ghg", _GHG_GRID_UNITS), ("petroleum", _FRAC_UNITS))
+    }
+    label = name if not override else f"{name} (overridden)"
+    return label, _float_or_none(at_wall["ghg"]), _float_or_none(at_wall["petroleum"])
+
+
+def _delivered(
+    entry: Mapping[str, Any], units: Mapping[str, float], loss: float, where: str
+) -> float | None:
+    """A grid factor per kWh generated, per kWh delivered at the wall: ``f / (1 - loss)``
+    (the share ``loss`` of the electricity transmitted is lost on its way; U.S. EIA,
+    FAQ "How much electricity is lost in electricity transmission and distribution in the
+    United States?", 2023: about 5 %)."""
+    value = _value(entry, units, where)
+    return None if value is None else value / (1.0 - loss)
+
+
+def _float_or_none(value: Any) -> float | None:
+    return None if value is None else float(value)
 
 
 def load_energy_factors(

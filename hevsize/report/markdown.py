@@ -319,7 +319,11 @@ def _combined(outcome: DesignOutcome, tables: ReportTables) -> str:
         pct = tables.combined.attrs.get("city_weight_pct", math.nan)
         text = (
             f"City (UDDS) {pct:.0f} % / highway (HWFET) {100.0 - pct:.0f} % weighting "
-            "(EPA; EcoCAR uses the same split).\n\n" + markdown_table(tables.combined)
+            "(49 U.S.C. 32904(c), 40 CFR 600.210; the EcoCAR-style energy consumption takes "
+            "the same split, not checked against a current EcoCAR rules text). The "
+            "well-to-wheel GHG of grid electricity is the grid's CO2 at generation with its "
+            "delivery loss, without the power plants' upstream fuel cycle or CH4/N2O: a "
+            "lower bound (docs/metrics.md).\n\n" + markdown_table(tables.combined)
         )
     if not tables.plugin.empty:
         text += "\n### Plug-in, UF-weighted (SAE J1711 / J2841)\n\n" + markdown_table(tables.plugin)
