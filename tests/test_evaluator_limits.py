@@ -584,6 +584,36 @@ def test_charge_sustaining_from_near_the_bottom_meets_its_band(
     assert result.soc_in_window and abs(result.audit.relative_residual) <= 1e-9
 
 
+@pytest.mark.parametrize(
+    ("arch", "cycle", "soc0"),
+    [("p2", "us06", 0.32), ("p2_p4", "hwfet", 0.305), ("series", "wltc3b", 0.795)],
+)
+def test_a_missed_band_is_found_on_the_repaired_runs(arch: str, cycle: str, soc0: float) -> None:
+    # Where the correction passes end outside the band, s is bisected on the repaired
+    # runs themselves (`run_ecms._search_repaired`). Before: the P2 on US06 from 0.32 ended
+    # at NEC -1.74 % and the P2 + P4 on HWFET from 0.305 at -1.13 % (near the bottom, the
+    # engine points that make up the discharge the pack cannot give charge it), the series
+    # car on WLTC 3b from 0.795 at +1.26 % (near the top). The P2 case, fixed s by hand:
+    # every s from 1.0 to 2.3 sustains within -0.75 %, s = 2.5 gives -1.74 %; the kept s
+    # is the sustaining one nearest the missed s, not s = 0 (which also sustains, the pack
+    # held at the bottom throughout).
+    from hevsize.evaluator import EcmsParams
+
+    veh = vehicle(arch)
+    c = load_cycle(cycle)
+    result = evaluate(veh, c, initial_soc_frac=soc0)
+    assert abs(result.nec_frac) <= 0.01 and result.diagnostics["converged"]
+    assert result.diagnostics["repaired_search_evaluations"] > 0
+    assert result.soc_in_window and abs(result.audit.relative_residual) <= 1e-9
+    s = result.equivalence_factor
+    assert 1.5 < s < 4.0
+    # The same s as a fixed-s run reproduces the result (the search's runs are the
+    # reported ones).
+    fixed = evaluate(veh, c, initial_soc_frac=soc0, strategy=EcmsParams(equivalence_factor=s))
+    assert fixed.nec_frac == pytest.approx(result.nec_frac, abs=1e-12)
+    assert fixed.fuel_mass_kg == pytest.approx(result.fuel_mass_kg, rel=1e-12)
+
+
 def test_a_full_pack_does_not_stop_the_engine_for_the_rest_of_the_cycle() -> None:
     # The test series car at a fixed s = 4 over UDDS from the middle of its window: the
     # choices run the generator 73 % of the time, charging, and the pack reaches the top

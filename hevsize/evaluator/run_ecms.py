@@ -262,8 +262,26 @@ def _charge_sustaining(
         target = net_charge_c(sets, choices, window) - actual
     if final is None or final.choices is not choices:
         final = _repaired(pt, steps, sets, choices, hold, soc0, start_energy_j)
+    s_found = root.equivalence_factor
+    fallback = 0
+    if not sustained:
+        actual = (final.soc[start] - final.soc[-1]) * q_c
+        s_found, final, why, sustained, fallback = _search_repaired(
+            pt,
+            steps,
+            params,
+            sets,
+            cache,
+            hold,
+            soc0,
+            start_energy_j,
+            start,
+            (s_found, final, why, actual),
+        )
+        choices = final.choices
     diagnostics.update(
-        iterations=iterations,
+        iterations=iterations + fallback,
+        repaired_search_evaluations=fallback,
         # J1711's criterion on the reported points (the search's own is on the reference
         # SOC)
         converged=sustained,
@@ -280,7 +298,7 @@ def _charge_sustaining(
         choices, timed = adaptive_ecms_loop(
             sets,
             n,
-            root.equivalence_factor,
+            s_found,
             params.window_guard_gain_p,
             0.0,
             soc0,
@@ -300,13 +318,102 @@ def _charge_sustaining(
         )
     return EcmsOutcome(
         final.points,
-        root.equivalence_factor,
+        s_found,
         diagnostics,
         final.rescale,
         final.traced,
         held=why,
         limits_started=final.started,
     )
+
+
+#: Evaluations of `_search_repaired` (each one run within the battery limits) [-].
+_REPAIRED_SEARCH_EVALUATIONS = 8
+#: Bracket width at which `_search_repaired` stops, relative to the missed s [-]: the
+#: kept s is then within 4 % of the largest (or smallest) that sustains; finer costs a
+#: repair, up to ~0.6 s at the bottom of the window, per halving.
+_REPAIRED_SEARCH_S_RESOLUTION_FRAC = 0.04
+
+
+def _search_repaired(
+    pt: Powertrain,
+    steps: Steps,
+    params: EcmsParams,
+    sets: list[CandidateSet],
+    cache: ChoiceCache,
+    hold: EngineHold | None,
+    soc0: float,
+    start_energy_j: float,
+    start: int,
+    missed: tuple[float, _Repaired, IntArray | None, float],
+) -> tuple[float, _Repaired, IntArray | None, bool, int]:
+    """Bisection on ``s`` of the net charge of the *repaired* points, where the correction
+    passes missed the J1711 band: (``s``, repaired run, hold reasons, sustained,
+    evaluations).
+
+    The passes correct the search's target by the offset between the reference-SOC net
+    charge and the actual one, a fixed-point iteration that needs that offset to change
+    slowly with ``s``. At the bottom of the window it does not: the discharge the pack
+    cannot give is made up by engine points that charge, so the actual charge falls with
+    ``s`` in a way the reference charge does not show (the test P2 car on US06 from SOC
+    0.305: every ``s`` from 1.0 to 2.3 sustains within -0.75 % NEC, the passes ended at
+    ``s`` = 2.61 with -2.0 %). Here each ``s`` is judged on the run the result would
+    report (`_repaired`), which costs a repair per evaluation: ``s`` is bisected between
+    the end of `EcmsParams.equivalence_bracket` on the side that moves the NEC towards
+    zero and the missed ``s`` (the net charge being non-increasing in ``s``, as in
+    `ecms.solve_charge_sustaining`), to `_REPAIRED_SEARCH_S_RESOLUTION_FRAC` of the
+    missed ``s`` or `_REPAIRED_SEARCH_EVALUATIONS` evaluations; the sustaining ``s``
+    nearest the missed one is kept, else the run closest to zero NEC (the missed one
+    included).
+    """
+    pack = pt.vehicle.battery
+    assert pack is not None
+    q_c = pack.capacity_ah * AH_TO_C
+    s_missed, run_missed, why_missed, charge_missed = missed
+    best = (abs(charge_missed), s_missed, run_missed, why_missed)
+
+    def judged(s: float) -> tuple[float, bool, _Repaired, IntArray | None]:
+        choices, why = cache.with_reasons(s)
+        run = _repaired(pt, steps, sets, choices, hold, soc0, start_energy_j)
+        charge = (run.soc[start] - run.soc[-1]) * q_c
+        return (
+            charge,
+            _sustains(pt, params, charge, run.points["fuel_rate_g_per_s"], steps),
+            run,
+            why,
+        )
+
+    # Net charge > 0 is net discharge: a larger s (dearer battery energy) lowers it. `near`
+    # misses on the side of the missed run, `far` is taken not to (it sustains, or misses
+    # on the other side); the sustaining s nearest the missed one is kept (the least change to
+    # the search's choices: at the bottom of the window any s below a bound sustains, down
+    # to s = 0 and a pack held at the bottom throughout).
+    lo, hi = params.equivalence_bracket
+    near, far = s_missed, hi if charge_missed > 0.0 else lo
+    same_side = charge_missed > 0.0
+    kept: tuple[float, _Repaired, IntArray | None] | None = None
+    evaluations = 0
+    while evaluations < _REPAIRED_SEARCH_EVALUATIONS:
+        evaluations += 1
+        # The far end itself is not run: at the bottom of the window it is the dearest
+        # repair (every step at the bottom), and a bisection that never leaves the
+        # missed side ends next to it anyway.
+        s = 0.5 * (near + far)
+        charge, ok, run, why = judged(s)
+        if ok:
+            kept = (s, run, why)
+        elif abs(charge) < best[0]:
+            best = (abs(charge), s, run, why)
+        if not ok and (charge > 0.0) == same_side:
+            near = s
+        else:
+            far = s
+        if abs(far - near) <= _REPAIRED_SEARCH_S_RESOLUTION_FRAC * max(s_missed, 0.25):
+            break
+    if kept is not None:
+        return *kept, True, evaluations
+    _, s, run, why = best
+    return s, run, why, False, evaluations
 
 
 @dataclass(frozen=True)
