@@ -82,6 +82,33 @@ def test_yaml_syntax_error_names_the_line(tmp_path: Path) -> None:
     assert problem.startswith(f"{path}: line ") and "YAML syntax error" in problem
 
 
+def test_a_key_given_twice_is_an_error_not_the_last_value(tmp_path: Path) -> None:
+    # PyYAML keeps the last of two equal keys: this glider ran at 2000 kg, silently, and a
+    # targets file with two `targets:` blocks was sized for the second block's alone.
+    path = _write(tmp_path, GOOD + "  mass_kg: 2000\n")
+    assert _problems(path) == (
+        f"{path}: line 8, column 3: duplicate key 'mass_kg' (first given on line 3)",
+    )
+    flow = _write(tmp_path, "name: x\nglider: {cd: 0.3, cd: 0.3}\n")
+    (problem,) = _problems(flow)
+    assert "duplicate key 'cd' (first given on line 2)" in problem
+    # A merge key's values may be overridden, as YAML allows (no duplicate there).
+    merged = _write(
+        tmp_path,
+        "base: &b {mass_kg: 1, tyre_radius_m: 0.3, cd: 0.3, frontal_area_m2: 2.2, crr: 0.01}\n"
+        "name: x\nglider:\n  <<: *b\n  mass_kg: 1500\n",
+    )
+    (problem,) = _problems(merged)
+    assert problem == f"{merged}: base: unknown field"
+
+
+def test_a_file_nested_too_deeply_is_bad_input(tmp_path: Path) -> None:
+    # 3000 levels raised RecursionError in the loader: an internal error, exit 3.
+    deep = "a:\n" + "".join("  " * i + "b:\n" for i in range(1, 3000))
+    path = _write(tmp_path, deep)
+    assert _problems(path) == (f"{path}: nested too deeply to read",)
+
+
 def test_missing_file(tmp_path: Path) -> None:
     path = tmp_path / "nope.yaml"
     assert _problems(path) == (f"{path}: file not found",)

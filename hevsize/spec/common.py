@@ -55,6 +55,39 @@ class _Loader(yaml.SafeLoader):
     """
 
 
+def _no_duplicate_keys(loader: yaml.SafeLoader, node: yaml.MappingNode) -> None:
+    """Raise on a key given twice in one mapping (PyYAML keeps the last one silently: a
+    glider with ``mass_kg: 1450`` and then ``mass_kg: 2000`` ran at 2000 kg, and a second
+    ``targets:`` block dropped the first's targets). Keys brought in by a merge (``<<``)
+    may be overridden, as YAML's merge key allows."""
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            continue
+        key = loader.construct_object(key_node, deep=False)
+        try:
+            first = seen.get(key)
+        except TypeError:
+            continue  # an unhashable key: the constructor reports it
+        if first is not None:
+            raise yaml.constructor.ConstructorError(
+                None,
+                None,
+                f"duplicate key {key!r} (first given on line {first + 1})",
+                key_node.start_mark,
+            )
+        seen[key] = key_node.start_mark.line
+
+
+class _StrictMappingLoader(_Loader):
+    """`_Loader` that refuses a key given twice in one mapping (`_no_duplicate_keys`)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        if isinstance(node, yaml.MappingNode):
+            _no_duplicate_keys(self, node)
+        return super().construct_mapping(node, deep=deep)
+
+
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
@@ -77,12 +110,17 @@ def read_yaml(path: Path) -> Any:
     except OSError as error:
         raise InputError(located(str(path), None, f"cannot read: {error.strerror}")) from None
     try:
-        return yaml.load(text, Loader=_Loader)  # a SafeLoader: no arbitrary objects
+        # A SafeLoader: no arbitrary objects.
+        return yaml.load(text, Loader=_StrictMappingLoader)
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
         problem = getattr(error, "problem", None) or "invalid YAML"
-        raise InputError(located(str(path), where, f"YAML syntax error: {problem}")) from None
+        if not problem.startswith("duplicate key"):
+            problem = f"YAML syntax error: {problem}"
+        raise InputError(located(str(path), where, problem)) from None
+    except RecursionError:
+        raise InputError(located(str(path), None, "nested too deeply to read")) from None
 
 
 def validate(model: type[ModelT], data: Any, source: str) -> ModelT:
