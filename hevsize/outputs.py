@@ -52,6 +52,9 @@ def atomic_output_dir(target: str | Path, *, force: bool = False) -> Iterator[Pa
         _remove_orphans(target)
         prefix = f".{target.name}.tmp-{os.getpid()}-"
         staging = Path(tempfile.mkdtemp(prefix=prefix, dir=target.parent))
+        # mkdtemp makes the folder private (0700) and the move keeps that mode: give the
+        # output the mode any new folder gets (0777 less the umask), as its subfolders have.
+        os.chmod(staging, 0o777 & ~_umask())
     except OSError as error:
         raise InputError(located(str(target), None, f"cannot write: {error.strerror}")) from None
     try:
@@ -66,6 +69,13 @@ def atomic_output_dir(target: str | Path, *, force: bool = False) -> Iterator[Pa
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+
+
+def _umask() -> int:
+    """The process's file-mode creation mask (read by setting it and setting it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 #: Signals turned into `SystemExit` while an output folder is being written (SIGHUP does

@@ -53,6 +53,24 @@ def test_nothing_but_a_folder_is_ever_replaced(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling", "link", "pipe"]
 
 
+@pytest.mark.skipif(os.name != "posix", reason="POSIX modes")
+def test_the_output_folder_gets_the_umask_mode(tmp_path: Path) -> None:
+    # mkdtemp's 0700 stayed on the renamed folder: other users could not read a report
+    # whose subfolders were 0755.
+    old = os.umask(0o022)
+    try:
+        with atomic_output_dir(tmp_path / "report") as staging:
+            (staging / "plots").mkdir()
+        os.umask(0o027)
+        with atomic_output_dir(tmp_path / "other") as staging:
+            pass
+    finally:
+        os.umask(old)
+    assert (tmp_path / "report").stat().st_mode & 0o777 == 0o755
+    assert (tmp_path / "report" / "plots").stat().st_mode & 0o777 == 0o755
+    assert (tmp_path / "other").stat().st_mode & 0o777 == 0o750
+
+
 def test_sigterm_while_writing_removes_the_staging_folder(tmp_path: Path) -> None:
     # `timeout` sends SIGTERM: Python's default dies at once and left `.out.tmp-*` behind.
     script = (
