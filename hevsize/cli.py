@@ -140,10 +140,27 @@ class OutputFormat(StrEnum):
     json = "json"
 
 
+def _json(document: Any) -> str:
+    """`document` as strict JSON (RFC 8259): a figure that is not finite (NaN: does not
+    apply; an infinite economy) is ``null``, where Python's ``NaN``/``Infinity`` tokens
+    would make the output unreadable to strict parsers (a BEV's ``nec_pct`` was NaN)."""
+
+    def finite(value: Any) -> Any:
+        if isinstance(value, float):
+            return value if math.isfinite(value) else None
+        if isinstance(value, dict):
+            return {k: finite(v) for k, v in value.items()}
+        if isinstance(value, list | tuple):
+            return [finite(v) for v in value]
+        return value
+
+    return json.dumps(finite(document), indent=2, allow_nan=False) + "\n"
+
+
 def _render_rows(rows: list[dict[str, Any]], fmt: OutputFormat, title: str) -> None:
     """Print a list of flat records as a rich table, CSV or JSON."""
     if fmt is OutputFormat.json:
-        sys.stdout.write(json.dumps(rows, indent=2) + "\n")
+        sys.stdout.write(_json(rows))
         return
     if fmt is OutputFormat.csv:
         import pandas as pd
@@ -523,7 +540,7 @@ def _render_sections(
     with CSV (so that the tables stay machine-readable)."""
     if fmt is OutputFormat.json:
         document = {"verdict": verdict, "message": message, "sections": dict(sections)}
-        sys.stdout.write(json.dumps(document, indent=2) + "\n")
+        sys.stdout.write(_json(document))
         return
     for k, (title, rows) in enumerate(sections):
         if fmt is OutputFormat.csv:

@@ -219,6 +219,20 @@ def test_evaluate_table_shows_every_figure_in_full() -> None:
     assert "audit residual" in table.stdout and "fuel soc corrected" in table.stdout
 
 
+def test_json_output_is_strict_json() -> None:
+    # A BEV has no fuel, so no NEC: Python wrote `"nec_pct": NaN`, which strict parsers
+    # (RFC 8259; JavaScript's JSON.parse) reject. A figure that does not apply is null.
+    spec = str(SPECS / "vehicle_bev_compact.yaml")
+    result = runner.invoke(app, ["evaluate", spec, "-c", "udds", "--format", "json"])
+    assert result.exit_code == 0, result.output
+
+    def refuse(token: str) -> float:
+        raise ValueError(f"not JSON: {token}")
+
+    (row,) = json.loads(result.stdout, parse_constant=refuse)
+    assert row["nec_pct"] is None and row["fuel_l_per_100km"] == 0.0
+
+
 def test_evaluate_shows_both_fuels_and_a_dash_where_one_does_not_apply() -> None:
     spec = str(SPECS / "vehicle_p2_p4_hybrid_suv.yaml")
     ecms = runner.invoke(app, ["evaluate", spec, "-c", "udds", "--format", "json"])
@@ -266,6 +280,10 @@ def test_evaluate_holds_the_engine_on_request() -> None:
 
 def test_evaluate_takes_the_energy_management_of_the_vehicle_file(tmp_path: Path) -> None:
     text = (SPECS / "vehicle_p2_p4_hybrid_suv.yaml").read_text(encoding="utf-8")
+    # The file's own block replaced (a second `energy_management:` is a duplicate key).
+    own = "energy_management: {strategy: ecms}\n"
+    assert own in text
+    text = text.replace(own, "")
     spec = tmp_path / "v.yaml"
     spec.write_text(text + "energy_management: {strategy: rule_based, min_engine_on_s: 8}\n")
     args = ["evaluate", str(spec), "-c", "us06", "--format", "json"]
