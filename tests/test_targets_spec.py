@@ -150,6 +150,22 @@ def test_targets_that_do_not_fit_the_architecture_are_rejected(tmp_path) -> None
     assert "give at least one target" in _targets_problem(tmp_path, bev + "targets: {}\n")
 
 
+def test_design_shares_that_leave_a_machine_without_power_are_bad_input(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    # They passed validation and came back as an "infeasible" verdict (exit 1) quoting an
+    # internal name: "architecture p2 needs a 'p2_motor' section".
+    top = "targets: {top_speed_kph: 150}\n"
+    p2 = "name: x\narchitecture: p2\n" + GLIDER_LINE + top
+    problem = _targets_problem(tmp_path, p2 + "design: {electric_power_pct: 0}\n")
+    assert problem.endswith(
+        "design.electric_power_pct: a p2 hybrid needs electric power; "
+        "give a share above 0 (or a conventional architecture)"
+    )
+    both = "name: x\narchitecture: p2_p4\n" + GLIDER_LINE + top
+    for pct in (0, 100):
+        problem = _targets_problem(tmp_path, both + f"design: {{rear_machine_pct: {pct}}}\n")
+        assert "design.rear_machine_pct: a P2 + P4 hybrid has a machine on each axle" in problem
+
+
 def test_margins_must_lie_in_0_to_100_percent(tmp_path) -> None:  # type: ignore[no-untyped-def]
     text = (
         "name: x\narchitecture: bev\n" + GLIDER_LINE + "targets: {top_speed_kph: 150}\n"

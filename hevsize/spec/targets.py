@@ -388,6 +388,20 @@ class TargetsFile(StrictModel):
                 raise ValueError(
                     f"targets.{given[0]}: a conventional vehicle has no traction battery"
                 )
+        d = self.design
+        parallel = (Architecture.p2, Architecture.p4, Architecture.p2_p4)
+        if arch in parallel and d.electric_power_pct == 0:
+            # (A machine of no power: the sizing found no component to fit and quoted an
+            # internal name, "needs a 'p2_motor' section", as an infeasible verdict.)
+            raise ValueError(
+                f"design.electric_power_pct: a {self.architecture} hybrid needs electric "
+                "power; give a share above 0 (or a conventional architecture)"
+            )
+        if arch is Architecture.p2_p4 and d.rear_machine_pct in (0, 100):
+            raise ValueError(
+                "design.rear_machine_pct: a P2 + P4 hybrid has a machine on each axle; give a "
+                "share between 0 and 100 (or architecture p2, or p4, for one machine)"
+            )
         if t.total_range is not None and t.total_range.soc_window_pct is not None:
             raise ValueError(
                 "targets.total_range.soc_window_pct: the usable window belongs to ev_range "
