@@ -67,6 +67,9 @@ PLAUSIBLE_ACCEL_M_PER_S2: float = 5.0
 #: logged day of driving fits; beyond it the time column is most likely in ms, and a 1 s
 #: resampling would need memory beyond the machine (1e8 s took 11 GB to show).
 MAX_CYCLE_DURATION_S: float = 86_400.0
+#: Most samples a resampling may give [-]: a day at 0.1 s. (A step of 1e-6 s on UDDS asked
+#: for 1.4e9 samples and the process was killed for memory; 1e-4 s took 850 MB.)
+MAX_RESAMPLED_SAMPLES: int = 864_001
 
 PhaseBounds = Mapping[str, tuple[float, float]]
 
@@ -347,7 +350,18 @@ class Cycle:
         dt_s = _checked_dt(dt_s)
         t0, t1 = float(self.time_s[0]), float(self.time_s[-1])
         tol_s = 1e-9 * dt_s
-        time = t0 + dt_s * np.arange(math.floor((t1 - t0 + tol_s) / dt_s) + 1)
+        n = math.floor((t1 - t0 + tol_s) / dt_s) + 1
+        if n > MAX_RESAMPLED_SAMPLES:
+            shortest = (t1 - t0) / (MAX_RESAMPLED_SAMPLES - 1)
+            raise InputError(
+                located(
+                    None,
+                    "dt_s",
+                    f"{dt_s:g} s over {self.name}'s {t1 - t0:g} s gives {n:,} samples, more "
+                    f"than {MAX_RESAMPLED_SAMPLES:,}; use a step of at least {shortest:.3g} s",
+                )
+            )
+        time = t0 + dt_s * np.arange(n)
         if t1 - time[-1] > tol_s:
             time = np.append(time, t1)
         time[-1] = t1

@@ -66,6 +66,18 @@ def test_bad_dt_names_the_option(dt: str) -> None:
     ]
 
 
+def test_a_step_too_fine_for_memory_is_bad_input() -> None:
+    # --dt 1e-6 on UDDS asked for 1.4e9 samples: the process was killed for memory (exit
+    # 137, nothing on stderr). The samples are capped at a day at 0.1 s.
+    result = runner.invoke(app, ["cycles", "show", "udds", "--dt", "1e-6"])
+    assert result.exit_code == 2
+    assert result.stderr.strip().splitlines() == [
+        "error: --dt: 1e-06 s over udds's 1369 s gives 1,369,000,001 samples, more than "
+        "864,001; use a step of at least 0.00158 s"
+    ]
+    assert runner.invoke(app, ["cycles", "show", "udds", "--dt", "0.01"]).exit_code == 0
+
+
 def test_roadload_prints_both_schemes_for_three_cycles() -> None:
     args = ["roadload", str(SPECS / "compact_car_glider.yaml"), "--format", "json"]
     for name in ("udds", "hwfet", "us06"):
