@@ -664,6 +664,43 @@ def schema_command(
         sys.stdout.write(json.dumps(schemas[kind](), indent=2) + "\n")
 
 
+def _click_exceptions() -> tuple[type[Exception], type[Exception]]:
+    """Click's `ClickException` and `NoArgsIsHelpError` (typer >= 0.16 vendors click as
+    ``typer._click``; older releases depend on click itself)."""
+    try:
+        from typer._click import exceptions
+    except ImportError:  # pragma: no cover - older typer
+        from click import exceptions  # type: ignore[no-redef,import-not-found,unused-ignore]
+    base = exceptions.ClickException
+    return base, getattr(exceptions, "NoArgsIsHelpError", base)
+
+
+#: Exit code of a run stopped by Ctrl-C (click's own, as in standalone mode).
+EXIT_ABORTED = 1
+
+
 def main() -> None:
-    """Entry point of the ``hevsize`` console script."""
-    app()
+    """Entry point of the ``hevsize`` console script.
+
+    A bad command line (unknown option, a value of the wrong type or outside its choices)
+    is one line on stderr and exit 2, as bad input in a file is: click's own report is a
+    usage line, a hint and a framed message (6 lines).
+    """
+    click_error, help_error = _click_exceptions()
+    try:
+        code = app(standalone_mode=False)
+    except click_error as error:
+        text = str(error.format_message())  # type: ignore[attr-defined]
+        exit_code = int(getattr(error, "exit_code", EXIT_BAD_INPUT))
+        if help_error is not click_error and isinstance(error, help_error):
+            sys.stderr.write(text + "\n")  # no arguments: the help, as click prints it
+            sys.exit(exit_code)
+        message = " ".join(text.split())
+        context = getattr(error, "ctx", None)
+        hint = f" (see '{context.command_path} --help')" if context is not None else ""
+        sys.stderr.write(f"error: {message}{hint}\n")
+        sys.exit(exit_code)
+    except typer.Abort:  # Ctrl-C, which click turns into Abort: its standalone message
+        sys.stderr.write("Aborted!\n")
+        sys.exit(EXIT_ABORTED)
+    sys.exit(code if isinstance(code, int) else EXIT_OK)

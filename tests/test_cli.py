@@ -78,6 +78,46 @@ def test_a_step_too_fine_for_memory_is_bad_input() -> None:
     assert runner.invoke(app, ["cycles", "show", "udds", "--dt", "0.01"]).exit_code == 0
 
 
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["cycles", "show", "udds", "--dt", "abc"], "error: Invalid value for '--dt': "),
+        (["cycles", "list", "--bogus"], "error: No such option: --bogus"),
+        (["evaluate"], "error: Missing argument 'spec'."),
+    ],
+)
+def test_a_bad_command_line_is_one_line_and_exit_2(
+    args: list[str],
+    expected: str,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # The console script's entry point (not CliRunner, which calls the app as click does):
+    # click's own report was a usage line, a hint and a framed 6-line box.
+    from hevsize.cli import main
+
+    monkeypatch.setattr("sys.argv", ["hevsize", *args])
+    with pytest.raises(SystemExit) as stop:
+        main()
+    assert stop.value.code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(expected), lines
+    assert lines[0].endswith("--help')")
+
+
+def test_the_entry_point_keeps_the_exit_codes(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hevsize.cli import main
+
+    for args, code in ((["--version"], 0), (["cycles", "show", "udds2"], 2), ([], 2)):
+        monkeypatch.setattr("sys.argv", ["hevsize", *args])
+        with pytest.raises(SystemExit) as stop:
+            main()
+        assert stop.value.code == code, args
+    assert "Usage" in capsys.readouterr().out  # no arguments: the help
+
+
 def test_roadload_prints_both_schemes_for_three_cycles() -> None:
     args = ["roadload", str(SPECS / "compact_car_glider.yaml"), "--format", "json"]
     for name in ("udds", "hwfet", "us06"):
