@@ -475,6 +475,9 @@ def evaluate_command(
             min_engine_off_s=min_engine_off,
             min_gear_s=min_gear,
         )
+        for r in results:  # the table shows it too, as a figure among sixteen
+            if r.unmet.n_steps:
+                stderr.print(f"warning: {_unmet_line(r)}", markup=False)
         rows = [api.cycle_result_row(r) for r in results]
         why = [api.engine_on_reason_row(r) for r in results]
         if fmt is OutputFormat.table:
@@ -488,6 +491,20 @@ def evaluate_command(
         if output is not None:
             written = api.write_cycle_results(results, output, force=force)
             stderr.print(f"wrote {written}", markup=False)
+
+
+def _unmet_line(result: Any) -> str:
+    """One line on a cycle whose demand the powertrain could not deliver (a pack that
+    runs out on a long trace, a conventional car beyond its top speed)."""
+    u = result.unmet
+    text = (
+        f"{result.cycle_name}: the powertrain did not deliver {u.energy_j / 3.6e6:,.3g} kWh "
+        f"of the wheel demand on {u.n_steps} steps (largest deficit {u.max_power_w / 1e3:,.3g}"
+        f" kW at t = {u.time_of_max_s:,.0f} s)"
+    )
+    if u.accessory_energy_j > 0.0:
+        text += f"; {u.accessory_energy_j / 3.6e6:,.3g} kWh of accessory load shed"
+    return text
 
 
 @app.command("performance")

@@ -153,6 +153,7 @@ def check_output_dir(target: str | Path, *, force: bool = False) -> None:
         raise InputError(located(str(target), None, "a parent of the folder is a file"))
     if any(parent.exists() and not parent.is_dir() for parent in target.parents):
         raise InputError(located(str(target), None, "a parent of the folder is not a folder"))
+    _check_writable(target)
     if target.is_dir() and not force and not (target / MARKER).exists() and any(target.iterdir()):
         raise InputError(
             located(
@@ -161,6 +162,20 @@ def check_output_dir(target: str | Path, *, force: bool = False) -> None:
                 "exists and was not written by hevsize; choose another folder or pass --force",
             )
         )
+
+
+def _check_writable(target: Path) -> None:
+    """Raise `InputError` when no folder can be made where `target` would go: a folder is
+    made and removed in its nearest existing parent (``-o /proc/x`` was found only after
+    the whole run, when the output was written)."""
+    parent = target.parent.absolute()
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=f".{target.name}.check-", dir=parent))
+    except OSError as error:
+        why = error.strerror or str(error)
+        raise InputError(located(str(target), None, f"cannot write: {why}")) from None
 
 
 def _swap_into_place(staging: Path, target: Path) -> None:

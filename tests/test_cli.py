@@ -350,6 +350,31 @@ def test_evaluate_takes_the_energy_management_of_the_vehicle_file(tmp_path: Path
     assert bad.exit_code == 2 and "energy_management.min_engine_off_s" in bad.stderr
 
 
+def test_evaluate_warns_of_demand_it_could_not_deliver(tmp_path: Path) -> None:
+    # 250 km/h is beyond the compact car: before, only the table's "unmet Wh" column said
+    # so, with exit 0 and nothing on stderr.
+    trace = tmp_path / "fast.csv"
+    trace.write_text("time_s,speed_kph\n0,0\n30,250\n200,250\n230,0\n", encoding="utf-8")
+    spec = str(SPECS / "vehicle_conventional_compact.yaml")
+    result = runner.invoke(app, ["evaluate", spec, "-c", str(trace), "-c", "udds"])
+    assert result.exit_code == 0, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(
+        "warning: fast: the powertrain did not deliver "
+    ), lines
+    assert "kWh of the wheel demand on" in lines[0] and "at t = " in lines[0]
+
+
+@pytest.mark.skipif(not Path("/proc/self").exists(), reason="needs Linux /proc")
+def test_evaluate_finds_an_unwritable_output_before_the_run() -> None:
+    # `-o /proc/x` was found only after the cycles had run and the table been printed.
+    spec = str(SPECS / "vehicle_conventional_compact.yaml")
+    result = runner.invoke(app, ["evaluate", spec, "-c", "udds", "-o", "/proc/x"])
+    assert result.exit_code == 2
+    assert result.stdout == ""
+    assert result.stderr.strip() == "error: /proc/x: cannot write: No such file or directory"
+
+
 def test_evaluate_refuses_a_foreign_output_folder(tmp_path: Path) -> None:
     out = tmp_path / "mine"
     out.mkdir()
