@@ -12,7 +12,6 @@ from typing import TYPE_CHECKING, Any
 
 from hevsize import cycles, roadload, spec, units
 from hevsize.components import maps
-from hevsize.errors import InputError, located
 from hevsize.outputs import atomic_output_dir
 
 if TYPE_CHECKING:
@@ -194,14 +193,7 @@ def evaluate_vehicle(
     params = configured(
         *spec.energy_management.overridden(strategy, min_engine_on_s, min_engine_off_s, min_gear_s)
     )
-    loaded = [cycles.load_cycle(name) for name in cycle_names]
-    named: dict[str, list[str]] = {}
-    for name, cycle in zip(cycle_names, loaded, strict=True):
-        named.setdefault(cycle.name, []).append(str(name))
-    twice = {k: v for k, v in named.items() if len(v) > 1}
-    if twice:
-        same = "; ".join(f"{', '.join(v)} are all named {k!r}" for k, v in twice.items())
-        raise InputError(located(None, "--cycle", f"{same}: one result per name (rename a file)"))
+    loaded = cycles.load_distinct_cycles(cycle_names, "--cycle")
     return [evaluate(vehicle, cycle, strategy=params, scheme=scheme) for cycle in loaded]
 
 

@@ -99,8 +99,10 @@ def _reporting_errors() -> Iterator[None]:
             )
             raise typer.Exit(EXIT_INTERNAL) from None
         finally:
-            for warning in caught:
-                stderr.print(f"warning: {warning.message}", markup=False)
+            # Each once: a cycle CSV is read before the work (to find bad input early) and
+            # again by the run, and warned of each time.
+            for message in dict.fromkeys(str(w.message) for w in caught):
+                stderr.print(f"warning: {message}", markup=False)
 
 
 #: The ``--min-gear`` option of ``evaluate`` and ``design``.

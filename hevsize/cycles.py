@@ -28,7 +28,7 @@ import json
 import math
 import os
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from importlib.resources import files
 from importlib.resources.abc import Traversable
@@ -497,6 +497,21 @@ def _with_step(cycle: Cycle, dt_s: float | None) -> Cycle:
     if dt_s is None or cycle.has_uniform_step(dt_s):
         return cycle
     return cycle.resample(dt_s)
+
+
+def load_distinct_cycles(names: Sequence[str], option: str = "--cycle") -> list[Cycle]:
+    """`load_cycle` of each name, refusing two that load as the same cycle name (``udds``
+    and ``UDDS``, or two files named alike): results and output files are kept by name.
+    `option` names the command-line option in the message."""
+    loaded = [load_cycle(name) for name in names]
+    named: dict[str, list[str]] = {}
+    for name, cycle in zip(names, loaded, strict=True):
+        named.setdefault(cycle.name, []).append(str(name))
+    twice = {k: v for k, v in named.items() if len(v) > 1}
+    if twice:
+        same = "; ".join(f"{', '.join(v)} are all named {k!r}" for k, v in twice.items())
+        raise InputError(located(None, option, f"{same}: one result per name (rename a file)"))
+    return loaded
 
 
 def load_cycle(name_or_path: str | os.PathLike[str], *, dt_s: float | None = 1.0) -> Cycle:

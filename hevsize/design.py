@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from hevsize import units
-from hevsize.cycles import load_cycle
+from hevsize.cycles import load_distinct_cycles
 from hevsize.energy import EnergyEvaluation, evaluate_energy
 from hevsize.errors import InputError, located
 from hevsize.evaluator.strategies import configured
@@ -118,8 +118,8 @@ def run_design(
     say = progress or (lambda _message: None)
     if not cycle_names:
         raise InputError(located(None, "--cycles", "give at least one cycle"))
-    for name in cycle_names:  # bad cycle names are bad input: found before any work
-        load_cycle(name)
+    # Bad or repeated cycle names are bad input: found before any work.
+    load_distinct_cycles(cycle_names, "--cycles")
     if outdir is not None:
         check_output_dir(outdir, force=force)
     say("reading the specification")

@@ -375,6 +375,24 @@ def test_evaluate_finds_an_unwritable_output_before_the_run() -> None:
     assert result.stderr.strip() == "error: /proc/x: cannot write: No such file or directory"
 
 
+def test_design_refuses_a_cycle_named_twice_and_warns_once(tmp_path: Path) -> None:
+    # `design --cycles udds,UDDS` ran UDDS twice and wrote udds.csv and UDDS.csv, where
+    # evaluate refused the pair; a CSV's warning was printed twice (read before the work
+    # and by the run).
+    spec = str(SPECS / "targets_p2_hybrid_sedan.yaml")
+    twice = runner.invoke(app, ["design", spec, "--cycles", "udds,UDDS", "-o", str(tmp_path / "r")])
+    assert twice.exit_code == 2 and not (tmp_path / "r").exists()
+    assert twice.stderr.strip().splitlines() == [
+        "error: --cycles: udds, UDDS are all named 'udds': one result per name (rename a file)"
+    ]
+    jumpy = tmp_path / "jumpy.csv"
+    jumpy.write_text("time_s,speed_kph\n0,0\n1,40\n2,0\n3,0\n", encoding="utf-8")
+    vehicle = str(SPECS / "vehicle_p2_p4_hybrid_suv.yaml")
+    once = runner.invoke(app, ["design", vehicle, "--cycles", str(jumpy), "--no-plots"])
+    warned = [line for line in once.stderr.splitlines() if line.startswith("warning:")]
+    assert len(warned) == len(set(warned)) >= 1, once.stderr
+
+
 def test_evaluate_refuses_a_foreign_output_folder(tmp_path: Path) -> None:
     out = tmp_path / "mine"
     out.mkdir()
