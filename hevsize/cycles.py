@@ -550,6 +550,9 @@ def load_cycle(name_or_path: str | os.PathLike[str], *, dt_s: float | None = 1.0
     >>> round(udds.duration_s), round(udds.distance_m)
     (1369, 11990)
     """
+    if not str(name_or_path).strip():
+        # (An empty name is the current folder as a path: "'.': is a folder".)
+        raise InputError(located(None, "cycle", "empty name; give a shipped cycle or a CSV file"))
     dt_s = None if dt_s is None else _checked_dt(dt_s)
     if isinstance(name_or_path, str):
         key = name_or_path.strip().lower()

@@ -36,4 +36,7 @@ def located(source: str | None, where: str | None, problem: str) -> str:
     >>> located(None, "row 3", "time must increase")
     'row 3: time must increase'
     """
+    # One line: a library's message may carry newlines (pandas' CSV tokenizer ends its own
+    # with one, and the error printed as two lines).
+    problem = " ".join(problem.split())
     return ": ".join(part for part in (source, where, problem) if part)

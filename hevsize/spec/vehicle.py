@@ -18,6 +18,7 @@ from pydantic import Field, field_validator, model_validator
 from hevsize import units
 from hevsize.components import battery, engine, maps, motor, transmission
 from hevsize.components.masses import AuxiliaryLoads
+from hevsize.errors import InputError
 from hevsize.spec.common import StrictModel, building, load_file
 from hevsize.spec.glider import GliderSpec
 from hevsize.vehicle import (
@@ -142,8 +143,17 @@ class GearboxSpec(StrictModel):
     )
 
     def build(self) -> transmission.Gearbox:
-        """The gearbox dataclass (ratios are checked there: positive, decreasing)."""
+        """The gearbox dataclass (ratios are checked there: positive, decreasing; its
+        complaints name its argument ``gear_ratios``, renamed to this file's ``ratios``)."""
         floor = self.min_drive_speed_rpm
+        try:
+            return self._gearbox(floor)
+        except InputError as error:
+            raise InputError(
+                *(p.replace("gear_ratios: ", "ratios: ", 1) for p in error.problems)
+            ) from None
+
+    def _gearbox(self, floor: float | None) -> transmission.Gearbox:
         return transmission.Gearbox(
             gear_ratios=tuple(self.ratios),
             final_drive_ratio=self.final_drive,
