@@ -614,6 +614,35 @@ def test_a_missed_band_is_found_on_the_repaired_runs(arch: str, cycle: str, soc0
     assert fixed.fuel_mass_kg == pytest.approx(result.fuel_mass_kg, rel=1e-12)
 
 
+def test_the_repaired_search_leaves_runs_that_sustain_and_runs_nothing_helps() -> None:
+    # Review findings on the first version of `_search_repaired`. (1) The P2 + P4 on
+    # HWFET from 0.32: the last correction pass missed on the clipped trace, but the
+    # repaired run met the band (NEC -0.78 %, s 3.17, 0.67505 kg); `sustained` was not
+    # recomputed on it, and the search replaced it with s 3.07, 0.70804 kg (+4.9 %).
+    # (2) With a 0.2 % tolerance nothing sustains the 48 V car on WLTC 3b from 0.32: the
+    # search returned the run closest to zero NEC, s 0.088 (+5.3 % fuel, a marginal value
+    # of charge near 0), where the missed run (s 2.81) should stand.
+    from hevsize.evaluator import EcmsParams
+
+    kept = evaluate(vehicle("p2_p4"), load_cycle("hwfet"), initial_soc_frac=0.32)
+    assert kept.diagnostics["repaired_search_evaluations"] == 0
+    assert kept.diagnostics["converged"] and abs(kept.nec_frac) <= 0.01
+    assert kept.equivalence_factor == pytest.approx(3.1719, abs=1e-4)
+    tight = EcmsParams(nec_tolerance_frac=0.002)
+    veh, wltc = vehicle("mild48"), load_cycle("wltc3b")
+    missed = evaluate(veh, wltc, initial_soc_frac=0.32, strategy=tight)
+    assert missed.diagnostics["repaired_search_evaluations"] > 0
+    assert not missed.diagnostics["converged"] and abs(missed.nec_frac) > 0.002
+    assert missed.equivalence_factor > 2.5
+    fixed = evaluate(
+        veh,
+        wltc,
+        initial_soc_frac=0.32,
+        strategy=EcmsParams(equivalence_factor=missed.equivalence_factor),
+    )
+    assert fixed.fuel_mass_kg == pytest.approx(missed.fuel_mass_kg, rel=1e-12)
+
+
 def test_a_full_pack_does_not_stop_the_engine_for_the_rest_of_the_cycle() -> None:
     # The test series car at a fixed s = 4 over UDDS from the middle of its window: the
     # choices run the generator 73 % of the time, charging, and the pack reaches the top

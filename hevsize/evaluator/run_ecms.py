@@ -262,6 +262,10 @@ def _charge_sustaining(
         target = net_charge_c(sets, choices, window) - actual
     if final is None or final.choices is not choices:
         final = _repaired(pt, steps, sets, choices, hold, soc0, start_energy_j)
+        # Judged on the run reported (the last pass missed on the clipped trace, which
+        # the repaired run may still meet: review finding, 5 of 280 runs).
+        actual = (final.soc[start] - final.soc[-1]) * q_c
+        sustained = _sustains(pt, params, actual, final.points["fuel_rate_g_per_s"], steps)
     s_found = root.equivalence_factor
     fallback = 0
     if not sustained:
@@ -330,9 +334,10 @@ def _charge_sustaining(
 #: Evaluations of `_search_repaired` (each one run within the battery limits) [-].
 _REPAIRED_SEARCH_EVALUATIONS = 8
 #: Bracket width at which `_search_repaired` stops, relative to the missed s [-]: the
-#: kept s is then within 4 % of the largest (or smallest) that sustains; finer costs a
-#: repair, up to ~0.6 s at the bottom of the window, per halving.
-_REPAIRED_SEARCH_S_RESOLUTION_FRAC = 0.04
+#: kept s is then within 2 % of the largest (or smallest) that sustains. Near the bottom
+#: the fuel falls steeply with s (a review measured 3 % of fuel over a 4 % gap); finer
+#: costs a repair, up to ~1 s at the bottom of the window, per halving.
+_REPAIRED_SEARCH_S_RESOLUTION_FRAC = 0.02
 
 
 def _search_repaired(
@@ -363,14 +368,12 @@ def _search_repaired(
     zero and the missed ``s`` (the net charge being non-increasing in ``s``, as in
     `ecms.solve_charge_sustaining`), to `_REPAIRED_SEARCH_S_RESOLUTION_FRAC` of the
     missed ``s`` or `_REPAIRED_SEARCH_EVALUATIONS` evaluations; the sustaining ``s``
-    nearest the missed one is kept, else the run closest to zero NEC (the missed one
-    included).
+    nearest the missed one is kept; where none sustains, the missed run.
     """
     pack = pt.vehicle.battery
     assert pack is not None
     q_c = pack.capacity_ah * AH_TO_C
     s_missed, run_missed, why_missed, charge_missed = missed
-    best = (abs(charge_missed), s_missed, run_missed, why_missed)
 
     def judged(s: float) -> tuple[float, bool, _Repaired, IntArray | None]:
         choices, why = cache.with_reasons(s)
@@ -402,8 +405,6 @@ def _search_repaired(
         charge, ok, run, why = judged(s)
         if ok:
             kept = (s, run, why)
-        elif abs(charge) < best[0]:
-            best = (abs(charge), s, run, why)
         if not ok and (charge > 0.0) == same_side:
             near = s
         else:
@@ -412,8 +413,11 @@ def _search_repaired(
             break
     if kept is not None:
         return *kept, True, evaluations
-    _, s, run, why = best
-    return s, run, why, False, evaluations
+    # Nothing sustains: the missed run stands. (The run closest to zero NEC was returned
+    # instead: at the bottom, where every s misses on the charging side, a bisection
+    # towards s = 0 ends at a pack held there, with more fuel and unmet demand, and a
+    # marginal value of charge near 0 for the SOC correction: review finding.)
+    return s_missed, run_missed, why_missed, False, evaluations
 
 
 @dataclass(frozen=True)
