@@ -215,6 +215,11 @@ def test_mass_spiral_is_a_verdict_not_an_exception() -> None:
     assert "spiral" in result.message
     infeasible = f.close_mass(1200.0, lambda m: math.nan)
     assert infeasible.verdict is f.MassVerdict.component_infeasible
+    # Past the limit (10 x the glider) in the first step: no gain estimate yet, and the
+    # message read "gain nan kg/kg".
+    at_once = f.close_mass(1200.0, lambda m: 20.0 * m)
+    assert at_once.verdict is f.MassVerdict.mass_spiral
+    assert "nan" not in at_once.message and "past the mass limit at once" in at_once.message
 
 
 # --- allocation and storage formulas (hevsize.sizing.allocation, .storage) ----------------

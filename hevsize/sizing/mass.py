@@ -135,10 +135,12 @@ def _component_mass(fn: Callable[[float], float], mass_kg: float) -> float:
 def _closure(
     verdict: MassVerdict, mass: float, components: float, history: list[float], gain: float
 ) -> MassClosure:
+    # (No gain yet where the first step already passes the mass limit: it read "gain nan".)
+    growth = f"gain {gain:.2f} kg/kg" if math.isfinite(gain) else "past the mass limit at once"
     messages = {
         MassVerdict.converged: f"mass closed at {mass:.1f} kg",
         MassVerdict.mass_spiral: (
-            f"mass spiral: {mass:.0f} kg and growing (gain {gain:.2f} kg/kg); "
+            f"mass spiral: {mass:.0f} kg and growing ({growth}); "
             "the targets cannot be met by any powertrain of these specific masses"
         ),
         MassVerdict.not_converged: f"mass loop did not converge (last {mass:.1f} kg)",
