@@ -220,6 +220,21 @@ def test_booleans_and_ints_still_load(tmp_path: Path) -> None:
     assert vehicle.engine.rated_power_w == pytest.approx(90e3, rel=1e-9)
 
 
+def test_a_pack_given_by_cell_count_has_the_same_voltage_bounds(tmp_path: Path) -> None:
+    # `series: 1` (one li7 cell, 3.57 V) passed, where nominal_voltage_v: 3 was refused.
+    bev = (
+        "name: x\narchitecture: bev\n" + GLIDER + "rear_axle: {map: pm49, reduction_ratio: 9}\n"
+        "battery: {cell: li7, series: 1, parallel: 40}\n"
+    )
+    path = _write(tmp_path, bev)
+    with pytest.raises(InputError) as caught:
+        load_file(VehicleFile, path).build(str(path))
+    (problem,) = caught.value.problems
+    assert problem.startswith(f"{path}: battery: series: 1 cells of li7 make 3.57 V nominal")
+    ok = _write(tmp_path, bev.replace("series: 1,", "series: 96,"))
+    assert load_file(VehicleFile, ok).build(str(ok)).battery is not None
+
+
 def test_pack_voltage_has_the_targets_files_lower_bound(tmp_path: Path) -> None:
     from hevsize.spec.targets import DesignSpec
 

@@ -204,13 +204,23 @@ class BatterySpec(StrictModel):
         soc_min = self.soc_min_pct * units.PERCENT_TO_FRAC
         soc_max = self.soc_max_pct * units.PERCENT_TO_FRAC
         if self.series is not None and self.parallel is not None:
-            return battery.BatteryPack(
+            pack = battery.BatteryPack(
                 cell=cell,
                 n_series=self.series,
                 n_parallel=self.parallel,
                 soc_min_frac=soc_min,
                 soc_max_frac=soc_max,
             )
+            # The bound of `nominal_voltage_v` holds for a pack given by its cell count
+            # too (review finding: `series: 1`, a 3.6 V traction pack, passed).
+            volts = pack.nominal_voltage_v
+            if not MIN_NOMINAL_VOLTAGE_V < volts < MAX_NOMINAL_VOLTAGE_V:
+                raise ValueError(
+                    f"series: {self.series} cells of {self.cell} make {volts:.3g} V nominal; "
+                    f"a pack must be above {MIN_NOMINAL_VOLTAGE_V:g} V and below "
+                    f"{MAX_NOMINAL_VOLTAGE_V:g} V"
+                )
+            return pack
         assert self.energy_kwh is not None and self.nominal_voltage_v is not None
         return battery.size_pack(
             cell,
