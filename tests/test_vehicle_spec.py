@@ -220,12 +220,17 @@ def test_booleans_and_ints_still_load(tmp_path: Path) -> None:
     assert vehicle.engine.rated_power_w == pytest.approx(90e3, rel=1e-9)
 
 
+def _bev_with(battery: str) -> str:
+    """A BEV vehicle file with the given `battery:` mapping."""
+    return (
+        "name: x\narchitecture: bev\n" + GLIDER + "rear_axle: {map: pm49, reduction_ratio: 9}\n"
+        f"battery: {battery}\n"
+    )
+
+
 def test_a_pack_given_by_cell_count_has_the_same_voltage_bounds(tmp_path: Path) -> None:
     # `series: 1` (one li7 cell, 3.57 V) passed, where nominal_voltage_v: 3 was refused.
-    bev = (
-        "name: x\narchitecture: bev\n" + GLIDER + "rear_axle: {map: pm49, reduction_ratio: 9}\n"
-        "battery: {cell: li7, series: 1, parallel: 40}\n"
-    )
+    bev = _bev_with("{cell: li7, series: 1, parallel: 40}")
     path = _write(tmp_path, bev)
     with pytest.raises(InputError) as caught:
         load_file(VehicleFile, path).build(str(path))
@@ -238,11 +243,7 @@ def test_a_pack_given_by_cell_count_has_the_same_voltage_bounds(tmp_path: Path) 
 def test_pack_voltage_has_the_targets_files_lower_bound(tmp_path: Path) -> None:
     from hevsize.spec.targets import DesignSpec
 
-    bev = (
-        "name: x\narchitecture: bev\n" + GLIDER + "rear_axle: {map: pm49, reduction_ratio: 9}\n"
-        "battery: {cell: li7, energy_kwh: 20, nominal_voltage_v: 3}\n"
-    )
-    path = _write(tmp_path, bev)
+    path = _write(tmp_path, _bev_with("{cell: li7, energy_kwh: 20, nominal_voltage_v: 3}"))
     with pytest.raises(InputError) as caught:
         load_file(VehicleFile, path)
     assert caught.value.problems == (f"{path}: battery.nominal_voltage_v: must be greater than 10",)
