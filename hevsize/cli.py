@@ -694,7 +694,8 @@ def _click_exceptions() -> tuple[type[Exception], type[Exception]]:
     return base, getattr(exceptions, "NoArgsIsHelpError", base)
 
 
-#: Exit code of a run stopped by Ctrl-C (click's own, as in standalone mode).
+#: Exit code of click's `Abort` (end of input at a prompt), as in its standalone mode.
+#: (Ctrl-C exits 130: typer turns KeyboardInterrupt into ``Exit(130)``.)
 EXIT_ABORTED = 1
 
 
@@ -712,14 +713,16 @@ def main() -> None:
         text = str(error.format_message())  # type: ignore[attr-defined]
         exit_code = int(getattr(error, "exit_code", EXIT_BAD_INPUT))
         if help_error is not click_error and isinstance(error, help_error):
-            sys.stderr.write(text + "\n")  # no arguments: the help, as click prints it
+            if text.strip():  # no arguments: the help (typer has printed it already)
+                sys.stderr.write(text + "\n")
             sys.exit(exit_code)
         message = " ".join(text.split())
         context = getattr(error, "ctx", None)
-        hint = f" (see '{context.command_path} --help')" if context is not None else ""
+        path = context.command_path if context is not None else "hevsize"
+        hint = f" (see '{path} --help')"
         sys.stderr.write(f"error: {message}{hint}\n")
         sys.exit(exit_code)
-    except typer.Abort:  # Ctrl-C, which click turns into Abort: its standalone message
+    except typer.Abort:  # end of input at a prompt: click's standalone message
         sys.stderr.write("Aborted!\n")
         sys.exit(EXIT_ABORTED)
     sys.exit(code if isinstance(code, int) else EXIT_OK)

@@ -352,7 +352,10 @@ class Cycle:
         tol_s = 1e-9 * dt_s
         n = math.floor((t1 - t0 + tol_s) / dt_s) + 1
         if n > MAX_RESAMPLED_SAMPLES:
-            shortest = (t1 - t0) / (MAX_RESAMPLED_SAMPLES - 1)
+            # Rounded up to 3 significant digits, so that the step suggested is allowed.
+            exact = (t1 - t0) / (MAX_RESAMPLED_SAMPLES - 1)
+            unit = 10.0 ** (math.floor(math.log10(exact)) - 2)
+            shortest = math.ceil(exact / unit) * unit
             raise InputError(
                 located(
                     None,

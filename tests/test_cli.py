@@ -73,9 +73,10 @@ def test_a_step_too_fine_for_memory_is_bad_input() -> None:
     assert result.exit_code == 2
     assert result.stderr.strip().splitlines() == [
         "error: --dt: 1e-06 s over udds's 1369 s gives 1,369,000,001 samples, more than "
-        "864,001; use a step of at least 0.00158 s"
+        "864,001; use a step of at least 0.00159 s"
     ]
-    assert runner.invoke(app, ["cycles", "show", "udds", "--dt", "0.01"]).exit_code == 0
+    # The step suggested is allowed (rounded up: 0.00158 was refused in turn).
+    assert runner.invoke(app, ["cycles", "show", "udds", "--dt", "0.00159"]).exit_code == 0
 
 
 @pytest.mark.parametrize(
@@ -388,7 +389,11 @@ def test_design_refuses_a_cycle_named_twice_and_warns_once(tmp_path: Path) -> No
     jumpy = tmp_path / "jumpy.csv"
     jumpy.write_text("time_s,speed_kph\n0,0\n1,40\n2,0\n3,0\n", encoding="utf-8")
     vehicle = str(SPECS / "vehicle_p2_p4_hybrid_suv.yaml")
-    once = runner.invoke(app, ["design", vehicle, "--cycles", str(jumpy), "--no-plots"])
+    out = tmp_path / "report"
+    once = runner.invoke(
+        app, ["design", vehicle, "--cycles", str(jumpy), "--no-plots", "-o", str(out)]
+    )
+    assert once.exit_code in (0, 1), once.output  # a verdict, whatever it is
     warned = [line for line in once.stderr.splitlines() if line.startswith("warning:")]
     assert len(warned) == len(set(warned)) >= 1, once.stderr
 

@@ -258,6 +258,9 @@ def test_factor_overrides_and_errors() -> None:
     only_ghg = load_energy_factors(overrides={"grid": {"ghg": 100.0}})
     assert only_ghg.grid_ghg_g_per_kwh == 100.0
     assert only_ghg.grid_petroleum_frac == pytest.approx(0.00542 / 0.95, rel=1e-12)
+    # A null override keeps the table's value, as for the fuels.
+    kept = load_energy_factors(overrides={"grid": {"ghg": None}}).grid_ghg_g_per_kwh
+    assert kept == pytest.approx(390.0 / 0.95, rel=1e-12)
     with pytest.raises(InputError, match="unknown grid 'mars'"):
         load_energy_factors("mars")
     with pytest.raises(InputError, match="unknown key"):

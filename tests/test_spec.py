@@ -100,6 +100,19 @@ def test_a_key_given_twice_is_an_error_not_the_last_value(tmp_path: Path) -> Non
     )
     (problem,) = _problems(merged)
     assert problem == f"{merged}: base: unknown field"
+    # A mapping merged into one built before it (review finding: building the outer merge
+    # rewrites the inner mapping in place, which then held `k` twice): loads as PyYAML does.
+    from hevsize.spec.common import read_yaml
+
+    nested = _write(
+        tmp_path, "base: &b {k: 1}\na:\n  x: &m\n    <<: *b\n    k: 2\nleaf:\n  <<: *m\n"
+    )
+    assert read_yaml(nested) == {"base": {"k": 1}, "a": {"x": {"k": 2}}, "leaf": {"k": 1}}
+    # Keys of different types are different keys; equal text of one type is a duplicate.
+    assert read_yaml(_write(tmp_path, '1: x\n"1": y\n')) == {1: "x", "1": "y"}
+    quoted = _write(tmp_path, 'a: 1\n"a": 2\n')
+    with pytest.raises(InputError, match="duplicate key 'a'"):
+        read_yaml(quoted)
 
 
 def test_a_file_nested_too_deeply_is_bad_input(tmp_path: Path) -> None:

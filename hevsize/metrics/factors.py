@@ -165,7 +165,9 @@ def _grid_factors(
     if loss is None or not 0.0 <= loss < 1.0:
         raise InputError(located(FACTORS_FILE, f"{where}.delivery_loss", "must be in [0, 1)"))
     at_wall = {
-        kind: override[kind] if kind in override else _delivered(entry[kind], units, loss, where)
+        kind: _delivered(entry[kind], units, loss, where)
+        if override.get(kind) is None  # as for the fuels: a null override keeps the table's
+        else override[kind]
         for kind, units in (("ghg", _GHG_GRID_UNITS), ("petroleum", _FRAC_UNITS))
     }
     label = name if not override else f"{name} (overridden)"

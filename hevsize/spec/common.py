@@ -55,37 +55,54 @@ class _Loader(yaml.SafeLoader):
     """
 
 
-def _no_duplicate_keys(loader: yaml.SafeLoader, node: yaml.MappingNode) -> None:
-    """Raise on a key given twice in one mapping (PyYAML keeps the last one silently: a
-    glider with ``mass_kg: 1450`` and then ``mass_kg: 2000`` ran at 2000 kg, and a second
-    ``targets:`` block dropped the first's targets). Keys brought in by a merge (``<<``)
-    may be overridden, as YAML's merge key allows."""
-    seen: dict[Any, int] = {}
-    for key_node, _ in node.value:
-        if key_node.tag == "tag:yaml.org,2002:merge":
+def _no_duplicate_keys(node: yaml.Node) -> None:
+    """Raise on a key given twice in one mapping of the composed document (PyYAML keeps
+    the last one silently: a glider with ``mass_kg: 1450`` and then ``mass_kg: 2000`` ran
+    at 2000 kg, and a second ``targets:`` block dropped the first's targets).
+
+    Checked on the node graph before construction: constructing a merge key (``<<``)
+    rewrites the merged mapping in place, so a mapping merged into one built before it
+    would hold its own keys and the merged ones at once. Keys brought in by a merge may be
+    overridden, as YAML's merge key allows; scalar keys compare by tag and text (``1`` and
+    ``"1"`` differ), other keys are left to the constructor. Each node is visited once
+    (aliases share nodes)."""
+    seen_nodes: set[int] = set()
+    stack = [node]
+    while stack:
+        current = stack.pop()
+        if id(current) in seen_nodes:
             continue
-        key = loader.construct_object(key_node, deep=False)
-        try:
-            first = seen.get(key)
-        except TypeError:
-            continue  # an unhashable key: the constructor reports it
-        if first is not None:
-            raise yaml.constructor.ConstructorError(
-                None,
-                None,
-                f"duplicate key {key!r} (first given on line {first + 1})",
-                key_node.start_mark,
-            )
-        seen[key] = key_node.start_mark.line
+        seen_nodes.add(id(current))
+        if isinstance(current, yaml.MappingNode):
+            first: dict[tuple[str, str], int] = {}
+            for key_node, value_node in current.value:
+                stack.extend((key_node, value_node))
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                if not isinstance(key_node, yaml.ScalarNode):
+                    continue
+                key = (key_node.tag, key_node.value)
+                if key in first:
+                    raise yaml.constructor.ConstructorError(
+                        None,
+                        None,
+                        f"duplicate key {key_node.value!r} (first given on line {first[key] + 1})",
+                        key_node.start_mark,
+                    )
+                first[key] = key_node.start_mark.line
+        elif isinstance(current, yaml.SequenceNode):
+            stack.extend(current.value)
 
 
 class _StrictMappingLoader(_Loader):
     """`_Loader` that refuses a key given twice in one mapping (`_no_duplicate_keys`)."""
 
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        if isinstance(node, yaml.MappingNode):
-            _no_duplicate_keys(self, node)
-        return super().construct_mapping(node, deep=deep)
+    def get_single_data(self) -> Any:
+        node = self.get_single_node()
+        if node is None:
+            return None
+        _no_duplicate_keys(node)
+        return self.construct_document(node)
 
 
 _Loader.add_implicit_resolver(
