@@ -498,14 +498,16 @@ def evaluate_command(
 def _unmet_line(result: Any) -> str:
     """One line on a cycle whose demand the powertrain could not deliver (a pack that
     runs out on a long trace, a conventional car beyond its top speed)."""
+    from hevsize.units import KWH_TO_J
+
     u = result.unmet
     text = (
-        f"{result.cycle_name}: the powertrain did not deliver {u.energy_j / 3.6e6:,.3g} kWh "
+        f"{result.cycle_name}: the powertrain did not deliver {u.energy_j / KWH_TO_J:,.3g} kWh "
         f"of the wheel demand on {u.n_steps} steps (largest deficit {u.max_power_w / 1e3:,.3g}"
         f" kW at t = {u.time_of_max_s:,.0f} s)"
     )
     if u.accessory_energy_j > 0.0:
-        text += f"; {u.accessory_energy_j / 3.6e6:,.3g} kWh of accessory load shed"
+        text += f"; {u.accessory_energy_j / KWH_TO_J:,.3g} kWh of accessory load shed"
     return text
 
 
