@@ -47,6 +47,10 @@ def atomic_output_dir(target: str | Path, *, force: bool = False) -> Iterator[Pa
     """
     target = Path(target)
     check_output_dir(target, force=force)
+    if target.is_symlink() and target.is_dir():
+        # Write where the link points: the swap would replace the link itself by a folder
+        # and leave the linked folder as it was (review finding).
+        target = target.resolve()
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         _remove_orphans(target)
@@ -58,8 +62,14 @@ def atomic_output_dir(target: str | Path, *, force: bool = False) -> Iterator[Pa
     except OSError as error:
         raise InputError(located(str(target), None, f"cannot write: {error.strerror}")) from None
     try:
-        with _terminate_as_exit():
+        with _terminate_as_exit() as received:
             yield staging
+            if received:
+                # The signal's SystemExit was swallowed on the way (raised during class
+                # creation, Python wraps it in a RuntimeError, which matplotlib's `except
+                # Exception` caught: a review saw a SIGHUP'd run write its report and exit
+                # 0, once in ~40): stop here, before the output is put in place.
+                raise SystemExit(128 + received[0])
             (staging / MARKER).write_text("written by hevsize\n", encoding="utf-8")
             _swap_into_place(staging, target)
     except OSError as error:
@@ -84,20 +94,24 @@ _CLEANUP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if ha
 
 
 @contextmanager
-def _terminate_as_exit() -> Iterator[None]:
+def _terminate_as_exit() -> Iterator[list[int]]:
     """While active, SIGTERM and SIGHUP raise `SystemExit(128 + signal)`, so that the
     ``except BaseException`` cleanup runs as it does for Ctrl-C (Python's default for
-    them is to die at once). Only the main thread can set handlers; elsewhere nothing."""
+    them is to die at once), and are recorded in the yielded list (for a check once the
+    work is done, should the exit have been swallowed). Only the main thread can set
+    handlers; elsewhere nothing."""
+    received: list[int] = []
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield received
         return
 
     def leave(signum: int, frame: FrameType | None) -> None:
+        received.append(signum)
         raise SystemExit(128 + signum)
 
     previous = {sig: signal.signal(sig, leave) for sig in _CLEANUP_SIGNALS}
     try:
-        yield
+        yield received
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)

@@ -71,6 +71,36 @@ def test_the_output_folder_gets_the_umask_mode(tmp_path: Path) -> None:
     assert (tmp_path / "other").stat().st_mode & 0o777 == 0o750
 
 
+@pytest.mark.skipif(not hasattr(signal, "SIGTERM") or os.name != "posix", reason="POSIX")
+def test_a_swallowed_sigterm_still_stops_the_output(tmp_path: Path) -> None:
+    # A review's SIGHUP during plotting wrote a complete report and exited 0 (once in
+    # ~40): raised during class creation, the SystemExit became a RuntimeError, which
+    # matplotlib caught. Here a handler swallows it the same way.
+    import time
+
+    target = tmp_path / "report"
+    with pytest.raises(SystemExit) as stop, atomic_output_dir(target) as staging:
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1.0)
+        except BaseException:  # swallowed, as the library did
+            pass
+        (staging / "summary.csv").write_text("x\n", encoding="utf-8")
+    assert stop.value.code == 128 + signal.SIGTERM
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_a_link_to_a_folder_is_written_through(tmp_path: Path) -> None:
+    # The swap replaced the link itself by a real folder and left the linked one empty.
+    real = tmp_path / "real"
+    real.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to(real)
+    with atomic_output_dir(link) as staging:
+        (staging / "summary.csv").write_text("x\n", encoding="utf-8")
+    assert link.is_symlink() and (real / "summary.csv").exists()
+
+
 def test_sigterm_while_writing_removes_the_staging_folder(tmp_path: Path) -> None:
     # `timeout` sends SIGTERM: Python's default dies at once and left `.out.tmp-*` behind.
     script = (
