@@ -269,7 +269,7 @@ def _charge_sustaining(
     s_found = root.equivalence_factor
     fallback = 0
     if not sustained:
-        actual = (final.soc[start] - final.soc[-1]) * q_c
+        actual = (final.soc[start] - final.soc[-1]) * q_c  # the repaired run's, as `final`
         s_found, final, why, sustained, fallback = _search_repaired(
             pt,
             steps,
