@@ -283,6 +283,56 @@ def test_tractive_effort_diagram_curves() -> None:
     assert np.all(np.diff(np.stack(list(curves.road_load_n.values())), axis=0) > 0.0)
 
 
+def test_a_series_hybrids_peak_grade_counts_only_the_packs_energy() -> None:
+    # Review finding: the cap E_window / duration was put on the machines' power, which in
+    # a series hybrid includes the generator's output. The shipped series car at 50 km/h
+    # (gross mass) read 9.05 % for 60 s, below the 15.5 % its engine and generator hold
+    # alone, and -0.51 % for 600 s. The battery's cap now comes on top of the generator:
+    # every duration holds at least the battery-neutral grade, and the grade falls towards
+    # it as the duration grows.
+    from hevsize import api
+    from hevsize.performance.forces import electric_power_available_w
+
+    veh = api.load_vehicle(
+        Path(__file__).parents[1] / "requirements_specs" / "vehicle_series_compact.yaml"
+    )
+    base = ForceConditions(0.55, loaded=True)
+    generator = electric_power_available_w(veh, base) - electric_power_available_w(
+        veh, ForceConditions(0.55, loaded=True, include_engine=False)
+    )
+    neutral_cond = ForceConditions(
+        0.55, loaded=True, electric_power_limit_w=generator - veh.aux.electrical_power_w
+    )
+    neutral = max_grade_frac(veh, 50 * KPH, neutral_cond)
+    assert 0.14 < neutral < 0.17
+    grades = [peak_grade(veh, 50 * KPH, t, base).grade_frac for t in (20.0, 60.0, 600.0, 1e7)]
+    assert all(b <= a + 1e-9 for a, b in pairwise(grades))
+    assert grades[-1] >= neutral - 1e-6 and grades[1] > 0.2
+
+
+def test_peak_grade_energy_is_the_packs_chemical_energy() -> None:
+    # The energy drawn over the check is Voc I t of the battery's terminal power (the
+    # machines and the accessories): the P2 + P4 SUV's 60 s check, capped by its window,
+    # ends at the bottom of the window (0.30); before, its terminal power was counted as
+    # open-circuit energy, without the I^2 R loss (80 % of it at that power) or the
+    # accessories, and it reported the bottom where the pack went to ~0.20.
+    from hevsize import api
+
+    veh = api.load_vehicle(
+        Path(__file__).parents[1] / "requirements_specs" / "vehicle_p2_p4_hybrid_suv.yaml"
+    )
+    pack = veh.battery
+    assert pack is not None
+    check = peak_grade(veh, 50 * KPH, 60.0, ForceConditions(0.55, loaded=True))
+    assert check.energy_limited
+    assert check.soc_end_frac == pytest.approx(pack.soc_min_frac, abs=1e-6)
+    drawn = check.electric_power_w + veh.aux.electrical_power_w
+    current, _ = pack.current_a(drawn, 0.55)
+    chemical = float(pack.voc_v(0.55)) * float(current) * 60.0
+    assert check.energy_j == pytest.approx(chemical, rel=1e-9)
+    assert check.energy_j > drawn * 60.0  # the I^2 R loss is counted
+
+
 def test_p2_hybrid_report_and_peak_grade_energy_check() -> None:
     base = conventional()
     pack = size_pack(

@@ -61,6 +61,9 @@ class ForceConditions:
         Machines at their continuous instead of peak torque.
     electric_power_limit_w
         Cap on the machines' total electrical power [W] below the battery limit, or None.
+    battery_power_limit_w
+        Cap on the battery's terminal power [W] below its own limit, or None (the
+        auxiliaries draw on it first; a series hybrid's generator output comes on top).
     launch_speed_rad_per_s
         Engine speed held while the clutch slips [rad/s]; None: `default_launch_speed`.
     powertrain_inertia
@@ -75,6 +78,7 @@ class ForceConditions:
     loaded: bool = False
     continuous: bool = False
     electric_power_limit_w: float | None = None
+    battery_power_limit_w: float | None = None
     launch_speed_rad_per_s: float | None = None
     powertrain_inertia: bool = True
 
@@ -253,24 +257,33 @@ def _electric_axles(vehicle: Vehicle, conditions: ForceConditions) -> dict[str, 
     return {name: axle for name, axle in axles.items() if axle is not None}
 
 
-def electric_power_available_w(vehicle: Vehicle, conditions: ForceConditions) -> float:
-    """Electrical power the machines may draw [W]: battery limit − aux (+ generator)."""
-    battery = vehicle.battery
-    if battery is None:
-        return 0.0
-    power = float(battery.max_discharge_power_w(conditions.soc_frac))
-    power -= vehicle.aux.electrical_power_w
+def generator_output_w(vehicle: Vehicle, conditions: ForceConditions) -> float:
+    """A series hybrid's generator output at its peak [W] (0 for the others, or with the
+    engine off): engine power through the machine, taken at the generator's peak
+    efficiency (a first-order figure; the series hybrid's engine does not drive the
+    wheels)."""
     if (
         vehicle.architecture is Architecture.series
         and conditions.include_engine
         and vehicle.engine is not None
         and vehicle.generator is not None
     ):
-        # Generator output at its peak: engine power through the machine, taken at the
-        # generator's peak efficiency (a first-order figure; the series hybrid's engine
-        # does not drive the wheels).
         shaft = min(vehicle.engine.max_power_w, vehicle.generator.peak_power_w)
-        power += shaft * vehicle.generator.peak_efficiency_frac(generating=True)
+        return float(shaft * vehicle.generator.peak_efficiency_frac(generating=True))
+    return 0.0
+
+
+def electric_power_available_w(vehicle: Vehicle, conditions: ForceConditions) -> float:
+    """Electrical power the machines may draw [W]: battery limit (or the lower
+    `ForceConditions.battery_power_limit_w`) − aux (+ generator)."""
+    battery = vehicle.battery
+    if battery is None:
+        return 0.0
+    power = float(battery.max_discharge_power_w(conditions.soc_frac))
+    if conditions.battery_power_limit_w is not None:
+        power = min(power, conditions.battery_power_limit_w)
+    power -= vehicle.aux.electrical_power_w
+    power += generator_output_w(vehicle, conditions)
     if conditions.electric_power_limit_w is not None:
         power = min(power, conditions.electric_power_limit_w)
     return max(power, 0.0)

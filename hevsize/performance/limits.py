@@ -22,7 +22,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from hevsize.components.battery import AH_TO_C, BatteryPack
-from hevsize.performance.forces import ForceConditions, wheel_force
+from hevsize.performance.forces import ForceConditions, generator_output_w, wheel_force
 from hevsize.roadload import FloatArray
 from hevsize.vehicle import Vehicle
 
@@ -193,25 +193,38 @@ def peak_grade(
 ) -> PeakGrade:
     """Peak grade at `speed` with the battery assisting for `duration_s`.
 
-    The machines may draw at most ``E_window / duration`` (`window_energy_j`), so the
-    SOC stays in the window over the duration; the grade is then `max_grade_frac`.
+    The battery may give at most the terminal power whose open-circuit (chemical) power
+    is ``E_window / duration`` (`window_energy_j`, `terminal_power_for_chemical_w`), so
+    the SOC stays in the window over the duration; the auxiliaries draw on it first, and
+    a series hybrid's generator output comes on top. The grade is then `max_grade_frac`.
+    (Before, the cap ``E_window / duration`` was put on the machines' terminal power: it
+    counted a series hybrid's generator output as battery energy, so the test series car's
+    60 s grade at 50 km/h read 9.05 %, below the 15.5 % its engine holds alone, and
+    negative at 600 s; and it left out the pack's I²R loss and the auxiliaries, so the
+    P2 + P4 SUV's 60 s check ended at SOC 0.203 where it reported 0.30: review findings.)
     """
     battery = vehicle.battery
     cond = conditions
-    energy_cap_w = math.inf
+    cap_w = math.inf
+    soc = conditions.soc_frac
     if battery is not None:
-        energy_cap_w = window_energy_j(battery, conditions.soc_frac) / duration_s
-        cap = energy_cap_w
-        if conditions.electric_power_limit_w is not None:
-            cap = min(cap, conditions.electric_power_limit_w)
-        cond = dataclasses.replace(conditions, electric_power_limit_w=cap)
+        chemical_w = window_energy_j(battery, soc) / duration_s
+        cap_w = terminal_power_for_chemical_w(battery, soc, chemical_w)
+        if conditions.battery_power_limit_w is not None:
+            cap_w = min(cap_w, conditions.battery_power_limit_w)
+        cond = dataclasses.replace(conditions, battery_power_limit_w=cap_w)
     grade = max_grade_frac(vehicle, speed_m_per_s, cond)
     at_grade = dataclasses.replace(cond, grade_frac=0.0 if math.isnan(grade) else grade)
     power = float(wheel_force(vehicle, speed_m_per_s, at_grade).electric_power_w)
-    energy = max(power, 0.0) * duration_s
-    soc_end = conditions.soc_frac
+    energy, soc_end, drawn_w = 0.0, soc, 0.0
     if battery is not None:
-        soc_end = soc_after_j(battery, conditions.soc_frac, energy)
+        # The battery's terminal power: the machines and the auxiliaries, less what a
+        # series hybrid's generator gives; its chemical power Voc I over the duration.
+        drawn_w = power + vehicle.aux.electrical_power_w - generator_output_w(vehicle, cond)
+        drawn_w = min(max(drawn_w, 0.0), cap_w)
+        current, _ = battery.current_a(drawn_w, soc)
+        energy = float(battery.voc_v(soc)) * float(current) * duration_s
+        soc_end = soc_after_j(battery, soc, energy)
     return PeakGrade(
         grade_frac=grade,
         speed_m_per_s=speed_m_per_s,
@@ -219,8 +232,22 @@ def peak_grade(
         electric_power_w=power,
         energy_j=energy,
         soc_end_frac=soc_end,
-        energy_limited=power >= energy_cap_w * (1.0 - 1e-6),
+        energy_limited=drawn_w >= cap_w * (1.0 - 1e-6),
     )
+
+
+def terminal_power_for_chemical_w(
+    battery: BatteryPack, soc_frac: float, chemical_w: float
+) -> float:
+    """Terminal power [W] of the R-int pack at `soc_frac` whose chemical power ``Voc I``
+    is `chemical_w`: ``P = Voc I - R I²`` with ``I = P_chem / Voc``, at most the largest
+    terminal power ``Voc² / 4R`` (the R-int model of `hevsize.components.battery`: Johnson,
+    *J. Power Sources* 110 (2002) 321-329, eq. 1). ``Voc`` and ``R`` are those of
+    `soc_frac`, the check's start: a first-order figure over the duration."""
+    voc = float(battery.voc_v(soc_frac))
+    r = float(battery.resistance_ohm(soc_frac, False))
+    current = min(chemical_w / voc, voc / (2.0 * r)) if r > 0.0 else chemical_w / voc
+    return voc * current - r * current**2
 
 
 def start_grade_frac(vehicle: Vehicle, conditions: ForceConditions) -> float:
