@@ -164,14 +164,15 @@ def _grid_factors(
     loss = _value(entry["delivery_loss"], _LOSS_UNITS, f"{where}.delivery_loss")
     if loss is None or not 0.0 <= loss < 1.0:
         raise InputError(located(FACTORS_FILE, f"{where}.delivery_loss", "must be in [0, 1)"))
-    at_wall = {
-        kind: _delivered(entry[kind], units, loss, where)
-        if override.get(kind) is None  # as for the fuels: a null override keeps the table's
-        else override[kind]
-        for kind, units in (("ghg", _GHG_GRID_UNITS), ("petroleum", _FRAC_UNITS))
-    }
+
+    def at_wall(kind: str, units: Mapping[str, float]) -> float | None:
+        if override.get(kind) is None:  # as for the fuels: a null override keeps the table's
+            return _delivered(entry[kind], units, loss, where)
+        # An override is a figure at the wall, in the table's unit.
+        return _value(_merged(entry[kind], override[kind]), units, where)
+
     label = name if not override else f"{name} (overridden)"
-    return label, _float_or_none(at_wall["ghg"]), _float_or_none(at_wall["petroleum"])
+    return label, at_wall("ghg", _GHG_GRID_UNITS), at_wall("petroleum", _FRAC_UNITS)
 
 
 def _delivered(
@@ -183,10 +184,6 @@ def _delivered(
     United States?", 2023: about 5 %)."""
     value = _value(entry, units, where)
     return None if value is None else value / (1.0 - loss)
-
-
-def _float_or_none(value: Any) -> float | None:
-    return None if value is None else float(value)
 
 
 def load_energy_factors(
