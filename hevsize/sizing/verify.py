@@ -23,7 +23,7 @@ from hevsize.performance import (
     start_grade_frac,
     top_speed,
 )
-from hevsize.performance.forces import electric_power_available_w
+from hevsize.performance.forces import generator_output_w
 from hevsize.sizing import cycles as cy
 from hevsize.sizing.components import Design
 from hevsize.sizing.targets import TARGET_SENSES, DesignTargets, GradeTarget
@@ -102,10 +102,7 @@ def _battery_neutral(vehicle: Vehicle, base: ForceConditions) -> ForceConditions
     """Engine alone: no electric path for a parallel hybrid; for a series hybrid the
     machines may draw only the generator output less the auxiliaries."""
     if vehicle.architecture is Architecture.series:
-        no_battery = dataclasses.replace(base, electric_power_limit_w=None)
-        full = electric_power_available_w(vehicle, no_battery)
-        alone = electric_power_available_w(vehicle, dataclasses.replace(base, include_engine=False))
-        generator = full - alone
+        generator = generator_output_w(vehicle, base)
         limit = max(generator - vehicle.aux.electrical_power_w, 0.0)
         return dataclasses.replace(base, electric_power_limit_w=limit)
     return dataclasses.replace(base, include_electric=False)
