@@ -255,8 +255,7 @@ def _charge_sustaining(
         sustained = _sustains(pt, params, actual, points["fuel_rate_g_per_s"], steps)
         if sustained:
             final = _repaired(pt, steps, sets, choices, hold, soc0, start_energy_j)
-            actual = (final.soc[start] - final.soc[-1]) * q_c
-            sustained = _sustains(pt, params, actual, final.points["fuel_rate_g_per_s"], steps)
+            actual, sustained = _judged(pt, params, steps, final, start)
             if sustained:
                 break
         target = net_charge_c(sets, choices, window) - actual
@@ -264,12 +263,10 @@ def _charge_sustaining(
         final = _repaired(pt, steps, sets, choices, hold, soc0, start_energy_j)
         # Judged on the run reported (the last pass missed on the clipped trace, which
         # the repaired run may still meet: review finding, 5 of 280 runs).
-        actual = (final.soc[start] - final.soc[-1]) * q_c
-        sustained = _sustains(pt, params, actual, final.points["fuel_rate_g_per_s"], steps)
+        _, sustained = _judged(pt, params, steps, final, start)
     s_found = root.equivalence_factor
     fallback = 0
     if not sustained:
-        actual = (final.soc[start] - final.soc[-1]) * q_c  # the repaired run's, as `final`
         s_found, final, why, sustained, fallback = _search_repaired(
             pt,
             steps,
@@ -280,7 +277,7 @@ def _charge_sustaining(
             soc0,
             start_energy_j,
             start,
-            (s_found, final, why, actual),
+            (s_found, final, why),
         )
         choices = final.choices
     diagnostics.update(
@@ -350,7 +347,7 @@ def _search_repaired(
     soc0: float,
     start_energy_j: float,
     start: int,
-    missed: tuple[float, _Repaired, IntArray | None, float],
+    missed: tuple[float, _Repaired, IntArray | None],
 ) -> tuple[float, _Repaired, IntArray | None, bool, int]:
     """Bisection on ``s`` of the net charge of the *repaired* points, where the correction
     passes missed the J1711 band: (``s``, repaired run, hold reasons, sustained,
@@ -370,21 +367,13 @@ def _search_repaired(
     missed ``s`` or `_REPAIRED_SEARCH_EVALUATIONS` evaluations; the sustaining ``s``
     nearest the missed one is kept; where none sustains, the missed run.
     """
-    pack = pt.vehicle.battery
-    assert pack is not None
-    q_c = pack.capacity_ah * AH_TO_C
-    s_missed, run_missed, why_missed, charge_missed = missed
+    s_missed, run_missed, why_missed = missed
+    charge_missed, _ = _judged(pt, params, steps, run_missed, start)
 
     def judged(s: float) -> tuple[float, bool, _Repaired, IntArray | None]:
         choices, why = cache.with_reasons(s)
         run = _repaired(pt, steps, sets, choices, hold, soc0, start_energy_j)
-        charge = (run.soc[start] - run.soc[-1]) * q_c
-        return (
-            charge,
-            _sustains(pt, params, charge, run.points["fuel_rate_g_per_s"], steps),
-            run,
-            why,
-        )
+        return (*_judged(pt, params, steps, run, start), run, why)
 
     # Net charge > 0 is net discharge: a larger s (dearer battery energy) lowers it. `near`
     # misses on the side of the missed run, `far` is taken not to (it sustains, or misses
@@ -458,6 +447,17 @@ def _repaired(
     chosen = chosen_points(sets, choices, steps.n_steps)
     points, passes = enforce_battery_limits(pt, steps, chosen, tracer, rescale)
     return _Repaired(choices, points, chosen, passes, tracer(points), rescale)
+
+
+def _judged(
+    pt: Powertrain, params: EcmsParams, steps: Steps, run: _Repaired, start: int
+) -> tuple[float, bool]:
+    """A repaired run's net charge from step `start` to the end [C] (+ net discharge) and
+    whether it meets SAE J1711's band (`_sustains`)."""
+    pack = pt.vehicle.battery
+    assert pack is not None
+    charge = (run.soc[start] - run.soc[-1]) * pack.capacity_ah * AH_TO_C
+    return charge, _sustains(pt, params, charge, run.points["fuel_rate_g_per_s"], steps)
 
 
 def _sustains(
