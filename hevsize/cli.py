@@ -289,18 +289,10 @@ def cycles_show(
     from hevsize import api, cycles
 
     with _reporting_errors():
-        if not (math.isfinite(dt_s) and dt_s > 0.0):
-            # Named as the user typed it (the library's message names its argument dt_s).
-            raise InputError(located(None, "--dt", f"must be a finite number > 0, got {dt_s}"))
         try:
             loaded = cycles.load_cycle(cycle, dt_s=dt_s)
         except InputError as error:  # the library names its argument dt_s: name the option
-            raise InputError(
-                *(
-                    p.replace("dt_s: ", "--dt: ", 1) if p.startswith("dt_s: ") else p
-                    for p in error.problems
-                )
-            ) from None
+            raise error.renamed("dt_s", "--dt") from None
         _render_rows([api.cycle_row(loaded)], fmt, f"Cycle {loaded.name}")
 
 

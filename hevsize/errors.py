@@ -27,6 +27,11 @@ class InputError(HevsizeError, ValueError):
         self.problems: tuple[str, ...] = problems
         super().__init__("\n".join(problems))
 
+    def renamed(self, name: str, as_given: str) -> InputError:
+        """The same problems with the field ``name: `` (a library's argument) named
+        ``as_given: `` (the option or file field the user wrote), where one names it."""
+        return InputError(*(p.replace(f"{name}: ", f"{as_given}: ", 1) for p in self.problems))
+
 
 def located(source: str | None, where: str | None, problem: str) -> str:
     """Format one problem as ``source: where: problem``, leaving out missing parts.

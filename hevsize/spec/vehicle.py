@@ -149,9 +149,7 @@ class GearboxSpec(StrictModel):
         try:
             return self._gearbox(floor)
         except InputError as error:
-            raise InputError(
-                *(p.replace("gear_ratios: ", "ratios: ", 1) for p in error.problems)
-            ) from None
+            raise error.renamed("gear_ratios", "ratios") from None
 
     def _gearbox(self, floor: float | None) -> transmission.Gearbox:
         return transmission.Gearbox(
