@@ -48,11 +48,19 @@ ModelT = TypeVar("ModelT", bound=BaseModel)
 
 
 class _Loader(yaml.SafeLoader):
-    """PyYAML's safe loader with YAML 1.2 exponent floats.
+    """PyYAML's safe loader with YAML 1.2 exponent floats, refusing a key given twice in
+    one mapping (`_no_duplicate_keys`, on the composed document before construction).
 
     PyYAML follows YAML 1.1, whose floats need a dot and a signed exponent, so ``1e9`` and
     ``1.5e9`` would be read as text; validation is strict, so they would be rejected.
     """
+
+    def get_single_data(self) -> Any:
+        node = self.get_single_node()
+        if node is None:
+            return None
+        _no_duplicate_keys(node)
+        return self.construct_document(node)
 
 
 def _no_duplicate_keys(node: yaml.Node) -> None:
@@ -94,17 +102,6 @@ def _no_duplicate_keys(node: yaml.Node) -> None:
             stack.extend(current.value)
 
 
-class _StrictMappingLoader(_Loader):
-    """`_Loader` that refuses a key given twice in one mapping (`_no_duplicate_keys`)."""
-
-    def get_single_data(self) -> Any:
-        node = self.get_single_node()
-        if node is None:
-            return None
-        _no_duplicate_keys(node)
-        return self.construct_document(node)
-
-
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
@@ -128,7 +125,7 @@ def read_yaml(path: Path) -> Any:
         raise InputError(located(str(path), None, f"cannot read: {error.strerror}")) from None
     try:
         # A SafeLoader: no arbitrary objects.
-        return yaml.load(text, Loader=_StrictMappingLoader)
+        return yaml.load(text, Loader=_Loader)
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
