@@ -185,6 +185,78 @@ def test_awd_traction_limited_time_equals_minimum_time_formula() -> None:
     assert run.crossing_time_s[50 * KPH] == pytest.approx(check.min_time_s, rel=1e-4)
 
 
+def lossless_axle(power_w: float) -> ElectricAxle:
+    """A lossless machine (constant torque to 1000 rad/s) through a lossless i = 9."""
+    motor = MotorMap.from_envelope(
+        power_w,
+        1000.0,
+        1400.0,
+        copper_loss_frac=0.0,
+        iron_loss_frac=0.0,
+        windage_loss_frac=0.0,
+        constant_loss_frac=0.0,
+        inertia_kg_m2=0.0,
+    )
+    return ElectricAxle(motor, Reduction(ratio=9.0, efficiency_frac=1.0))
+
+
+def test_battery_power_goes_to_the_axle_that_can_use_it() -> None:
+    # Dual-axle BEV, lossless machines and reductions, no road load, machines capped at
+    # 50 kW, at 6 m/s (wheel 20 rad/s, machines 180 rad/s, below their corner speed).
+    # Front: 400 N m x 9 / 0.3 m = 12 000 N from 72 kW; rear 60 N m -> 1 800 N from 10.8 kW.
+    # Front grip with weight transfer (a = F/m): mu (m g b/L - F h/L).
+    # By hand, rear at its full 1 800 N and front at its grip:
+    #   F = (mu m g b/L + 1800) / (1 + mu h/L) = (7 943.39 + 1 800) / 1.183333 = 8 233.85 N,
+    #   drawing (F - 1800) x 6 + 10 800 = 49 403 W < 50 kW: the battery does not bind.
+    # One factor on both machines (72 + 10.8 kW -> 50 kW: 0.604) cut the rear to 1 087 N
+    # while the front slipped: F = (7 943.39 + 1 087) / 1.183333 = 7 631 N before.
+    vehicle = Vehicle(
+        name="awd",
+        architecture=Architecture.bev,
+        glider=glider(),
+        front_axle=lossless_axle(400e3),
+        rear_axle=lossless_axle(60e3),
+        traction=TRACTION,
+        battery=BIG_PACK,
+    )
+    point = max_wheel_force_n(
+        vehicle, 6.0, soc_frac=0.5, electric_power_limit_w=50e3, powertrain_inertia=False
+    )
+    mu_m_g_b = 0.9 * 1500.0 * G * 0.6
+    transfer = 1.0 + 0.9 * 0.55 / 2.7
+    force = (mu_m_g_b + 1800.0) / transfer
+    # The rounds settle on the grip of their own solution to 1e-6 (geometric, ratio
+    # (mu h/L) / (1 + mu h/L) = 0.155 per round): 2e-5 covers what they leave.
+    assert float(point.rear_force_n) == pytest.approx(1800.0, rel=1e-9)
+    assert float(point.force_n) == pytest.approx(force, rel=2e-5)
+    assert float(point.front_force_n) == pytest.approx(force - 1800.0, rel=2e-5)
+    drawn = (force - 1800.0) * 6.0 + 10_800.0
+    assert float(point.electric_power_w) == pytest.approx(drawn, rel=2e-5)
+    assert float(point.electric_power_w) <= 50e3
+    assert bool(point.traction_limited) and not bool(point.battery_limited)
+    assert float(point.force_n) > (mu_m_g_b + 1087.0) / transfer + 500.0
+
+
+def test_no_battery_power_is_spent_on_a_slipping_axle() -> None:
+    # Front drive only, 400 N m through i = 9 (12 000 N) at 6 m/s, grip-limited at
+    # mu m g (b/L) / (1 + mu h/L) = 6 712.7 N: the machine is held at the torque the grip
+    # passes, drawing 6 712.7 N x 6 m/s = 40.3 kW (lossless), not the 72 kW of its full
+    # torque.
+    vehicle = Vehicle(
+        name="fwd",
+        architecture=Architecture.bev,
+        glider=glider(),
+        front_axle=lossless_axle(400e3),
+        traction=TRACTION,
+        battery=BIG_PACK,
+    )
+    point = max_wheel_force_n(vehicle, 6.0, soc_frac=0.5, powertrain_inertia=False)
+    grip = 0.9 * 1500.0 * G * 0.6 / (1.0 + 0.9 * 0.55 / 2.7)
+    assert float(point.force_n) == pytest.approx(grip, rel=1e-9)
+    assert float(point.electric_power_w) == pytest.approx(grip * 6.0, rel=1e-9)
+    assert bool(point.traction_limited)
+
+
 def test_top_speed_power_balance_by_hand() -> None:
     # Drag only: η P = ½ ρ C_d A v³ -> v = (2·60 000/(1.225·0.66))^(1/3) = 52.94 m/s
     g = Glider(mass_kg=1500.0, tyre_radius_m=0.3, crr=0.0, cd=0.3, frontal_area_m2=2.2)

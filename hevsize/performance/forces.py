@@ -8,9 +8,13 @@ For each vehicle speed the module enumerates the gears of the engine path and, p
 3. the **battery limit**: the electrical power of all machines together may not exceed
    the pack's maximum discharge power at `soc_frac` less the electrical auxiliaries (plus,
    for a series hybrid, the generator output); above it every machine torque is scaled
-   by one common factor found by bisection;
+   by one common factor (a bracketing root search, `_battery_scale`);
 4. the **traction limit** of each axle with dynamic weight transfer (a coupled relation
    solved by bisection on the total force, `_traction_limited`);
+5. the **allocation to the grip** (`_allocated`): on an axle whose tyres cannot pass what
+   its sources give, the machines are cut to the torque the grip passes (the engine
+   first) before the battery limit is applied, so no battery power goes into a slipping
+   axle while the other axle is cut for want of it;
 
 and keeps the gear of the largest force (ties to the lowest gear). See
 ``docs/performance.md``.
@@ -18,10 +22,12 @@ and keeps the gear of the largest force (ties to the lowest gear). See
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize.elementwise import find_root
 
 from hevsize.components.masses import ALTERNATOR_EFFICIENCY_FRAC
 from hevsize.components.motor import MotorMap
@@ -94,7 +100,8 @@ class WheelForce:
     force_n, front_force_n, rear_force_n
         Tractive force at the contact patches after traction limits [N], total and per axle.
     front_available_n, rear_available_n
-        Force the sources could give before the traction limit [N].
+        Force the sources give before the traction limit [N], as allocated: where an
+        axle's sources exceed its grip their machines are cut to it (`_allocated`).
     resistance_n
         Road load (rolling + aero + grade) at the speed [N].
     effective_mass_kg
@@ -307,18 +314,66 @@ def _electric_power_w(vehicle: Vehicle, src: _Sources, scale: FloatArray) -> Flo
 def _battery_scale(
     vehicle: Vehicle, src: _Sources, available_w: float
 ) -> tuple[FloatArray, FloatArray]:
-    """Common torque factor of the machines so their power fits `available_w`."""
+    """Common torque factor of the machines so their power fits `available_w`.
+
+    The machines' power rises with the factor, so on the (speed, gear) elements over the
+    limit the factor is the root of ``P(k) - P_avail`` in [0, 1], found elementwise by
+    Chandrupatla's bracketing method (`scipy.optimize.elementwise.find_root`; Chandrupatla,
+    *Adv. Eng. Softw.* 28 (1997) 145-149) to 4 machine epsilons; the side of the final
+    bracket that fits is kept, so the power never exceeds the limit.
+    """
     full = _electric_power_w(vehicle, src, np.ones_like(src.input_speed))
-    low, high = np.zeros_like(full), np.ones_like(full)
-    over = full > available_w
-    if not np.any(over):
-        return high, full
-    for _ in range(_BISECTION_STEPS):
-        mid = 0.5 * (low + high)
-        fits = _electric_power_w(vehicle, src, mid) <= available_w
-        low, high = np.where(fits, mid, low), np.where(fits, high, mid)
-    scale = np.where(over, low, 1.0)
-    return scale, _electric_power_w(vehicle, src, scale)
+    over = np.flatnonzero(full > available_w)
+    if not over.size:
+        return np.ones_like(full), full
+    sub = _elements(src, over)
+    names = list(sub.axle_torque)
+
+    def excess(k: FloatArray, *fields: FloatArray) -> FloatArray:
+        # `find_root` hands over the elements still searched: every field as an argument.
+        column = dataclasses.replace(
+            sub,
+            input_speed=fields[0],
+            p2_speed=fields[1],
+            p2_torque=fields[2],
+            axle_speed=dict(zip(names, fields[3::2], strict=True)),
+            axle_torque=dict(zip(names, fields[4::2], strict=True)),
+        )
+        return _electric_power_w(vehicle, column, k) - available_w
+
+    fields = [sub.input_speed[:, 0], sub.p2_speed[:, 0], sub.p2_torque[:, 0]]
+    for n in names:
+        fields += [sub.axle_speed[n][:, 0], sub.axle_torque[n][:, 0]]
+    if available_w > 0.0:
+        root = find_root(excess, (np.zeros(over.size), np.ones(over.size)), args=tuple(fields))
+        scale_over = np.where(root.f_x <= 0.0, root.x, root.bracket[0])
+        # A power that is not a number fits nowhere: no assist (as a bisection gives).
+        scale_over = np.where(np.isfinite(scale_over), scale_over, 0.0)
+    else:
+        scale_over = np.zeros(over.size)
+    scale = np.ones_like(full)
+    scale.flat[over] = scale_over
+    power = full.copy()
+    power.flat[over] = _electric_power_w(vehicle, sub, scale_over[:, np.newaxis])[:, 0]
+    return scale, power
+
+
+def _elements(src: _Sources, flat: IntArray) -> _Sources:
+    """The (speed, gear) elements `flat` (indices into the ``(n, G)`` arrays) of `src`
+    as a column ``(m, 1)`` of one gear each (the machines' fields only)."""
+    shape = src.input_speed.shape
+
+    def pick(values: FloatArray) -> FloatArray:
+        return np.broadcast_to(values, shape).ravel()[flat][:, np.newaxis]
+
+    return dataclasses.replace(
+        src,
+        input_speed=pick(src.input_speed),
+        p2_speed=pick(src.p2_speed),
+        p2_torque=pick(src.p2_torque),
+        axle_speed={n: pick(v) for n, v in src.axle_speed.items()},
+        axle_torque={n: pick(v) for n, v in src.axle_torque.items()},
+    )
 
 
 def _wheel_force(
@@ -379,9 +434,10 @@ def _traction_limited(
     effective_mass: FloatArray,
     conditions: ForceConditions,
     rotating_axle: tuple[FloatArray, FloatArray],
-) -> tuple[FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Solve ``F = min(F_f,av, μ N_f(F) + m_f a) + min(F_r,av, μ N_r(F) + m_r a)`` by
-    bisection on the source force F.
+    bisection on the source force F: the front and rear forces, and each axle's grip
+    limit ``μ N + m_axle a`` at the solution [N].
 
     The grip limit bounds the force at the contact patch. A source's force at the wheel
     also spins up the rotating parts upstream of its tyres (engine, gearbox, machines,
@@ -405,7 +461,7 @@ def _traction_limited(
         rolling.shape,
     )
 
-    def limited(total: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def grips(total: FloatArray) -> tuple[FloatArray, FloatArray]:
         accel = (total - rolling - aero - grade) / effective_mass
         normal_f, normal_r = axle_normal_loads_n(
             mass,
@@ -415,17 +471,238 @@ def _traction_limited(
             drag_n=aero,
         )
         return (
-            np.minimum(front_available, mu * np.maximum(normal_f, 0.0) + rotating_f * accel),
-            np.minimum(rear_available, mu * np.maximum(normal_r, 0.0) + rotating_r * accel),
+            mu * np.maximum(normal_f, 0.0) + rotating_f * accel,
+            mu * np.maximum(normal_r, 0.0) + rotating_r * accel,
         )
 
     low, high = np.zeros_like(front_available), front_available + rear_available
     for _ in range(_BISECTION_STEPS):
         mid = 0.5 * (low + high)
-        front, rear = limited(mid)
-        above = front + rear >= mid
+        grip_f, grip_r = grips(mid)
+        above = np.minimum(front_available, grip_f) + np.minimum(rear_available, grip_r) >= mid
         low, high = np.where(above, mid, low), np.where(above, high, mid)
-    return limited(low)
+    grip_f, grip_r = grips(low)
+    return (
+        np.minimum(front_available, grip_f),
+        np.minimum(rear_available, grip_r),
+        grip_f,
+        grip_r,
+    )
+
+
+def _input_torque_n_m(
+    force_n: FloatArray,
+    speed_in: FloatArray,
+    ratio: FloatArray | float,
+    spin: FloatArray,
+    efficiency: float,
+    radius: float,
+) -> FloatArray:
+    """Input torque whose `_wheel_force` is `force_n` (>= 0): ``F r / (i η) + T_spin``,
+    0 where the force is 0 (the inverse of `_wheel_force` on its rising part)."""
+    ratio_arr = np.asarray(ratio, dtype=float)
+    safe = np.where(ratio_arr > 0.0, ratio_arr, 1.0)
+    torque = force_n * radius / (safe * efficiency) + np.where(speed_in > 0.0, spin, 0.0)
+    return np.where((force_n > 0.0) & (ratio_arr > 0.0), torque, 0.0)
+
+
+def _trimmed(
+    vehicle: Vehicle, src: _Sources, grip_front: FloatArray, grip_rear: FloatArray
+) -> _Sources:
+    """`src` with each machine's torque cut to what its axle's grip passes [N m].
+
+    On the front axle the engine goes first (it draws no battery power and is never
+    cut), then the P2 on the gearbox input, then a front e-axle; on the rear the rear
+    e-axle. An axle whose sources give no more than its grip keeps its torques. The
+    cut torques give the grip force exactly (`_input_torque_n_m`), so the axle still
+    transmits its grip while the battery power the slipping torque would have drawn is
+    left to the other axle (`_allocated`).
+    """
+    radius = vehicle.glider.tyre_radius_m
+    full_front, full_rear = _available_axle_forces(vehicle, src, np.ones_like(src.input_speed))
+    p2_torque = src.p2_torque
+    axle_torque = dict(src.axle_torque)
+    front_need = np.maximum(grip_front, 0.0)
+    gearbox_force = np.zeros_like(src.input_speed)
+    gearbox = vehicle.gearbox
+    if gearbox is not None and np.any(src.gear_ratio > 0.0):
+        spin = gearbox.spin_loss_torque_n_m(src.input_speed)
+        args = (src.input_speed, src.gear_ratio, spin, gearbox.efficiency_frac, radius)
+        engine_force = _wheel_force(src.engine_torque, *args)
+        gearbox_full = _wheel_force(src.engine_torque + src.p2_torque * vehicle.p2_ratio, *args)
+        target = np.clip(front_need, engine_force, gearbox_full)
+        needed = (_input_torque_n_m(target, *args) - src.engine_torque) / vehicle.p2_ratio
+        cut = np.clip(needed, 0.0, src.p2_torque)
+        p2_torque = np.where(full_front > grip_front, cut, src.p2_torque)
+        gearbox_force = _wheel_force(src.engine_torque + p2_torque * vehicle.p2_ratio, *args)
+    for name, axle in (("front", vehicle.front_axle), ("rear", vehicle.rear_axle)):
+        if name not in src.axle_torque or axle is None:
+            continue
+        red, speed = axle.reduction, src.axle_speed[name]
+        spin = red.as_gearbox.spin_loss_torque_n_m(speed)
+        if name == "front":
+            need, binds = np.maximum(front_need - gearbox_force, 0.0), full_front > grip_front
+        else:
+            need, binds = np.maximum(grip_rear, 0.0), full_rear > grip_rear
+        needed = _input_torque_n_m(need, speed, red.ratio, spin, red.efficiency_frac, radius)
+        full = src.axle_torque[name]
+        axle_torque[name] = np.where(binds, np.clip(needed, 0.0, full), full)
+    return dataclasses.replace(src, p2_torque=p2_torque, axle_torque=axle_torque)
+
+
+#: Most rounds of `_allocated` after the plain battery factor: trim to the grip of the
+#: last solution, battery factor, traction limit. The grip moves with the total force
+#: only through the weight transfer (slope <= μ m h / (L m_e) ~ 0.2 per unit of force),
+#: so the rounds settle quickly: they stop once no force moves by more than
+#: `_ALLOCATION_TOL` (relative). On the shipped P2 + P4 vehicles one round gives the
+#: 0-100 km/h time within 1.4 ms of five, two within 0.1 ms.
+_ALLOCATION_ROUNDS: int = 4
+_ALLOCATION_TOL: float = 1e-6
+
+
+@dataclass(frozen=True)
+class _Allocation:
+    """Forces of one allocation of the sources, per (speed, gear) [N], [W], [-]."""
+
+    front: FloatArray
+    rear: FloatArray
+    front_available: FloatArray
+    rear_available: FloatArray
+    electric_power: FloatArray
+    battery_scale: FloatArray
+    traction_limited: BoolArray
+
+
+def _allocated(
+    vehicle: Vehicle,
+    src: _Sources,
+    available_w: float,
+    resistances: tuple[FloatArray, FloatArray, FloatArray],
+    effective_mass: FloatArray,
+    cond: ForceConditions,
+    rotating_axle: tuple[FloatArray, FloatArray],
+) -> _Allocation:
+    """The sources' largest traction-limited force within the battery limit.
+
+    First every machine at its torque limit, scaled by one battery factor
+    (`_battery_scale`), then the traction limit (`_traction_limited`). Where an axle
+    cannot pass what its sources give, that allocation spends battery power on torque
+    the tyre cannot use while the factor also cuts the other axle, so
+    `_ALLOCATION_ROUNDS` rounds trim the machines to the grip of the last solution
+    (`_trimmed`) before the battery factor. The round of the largest force is kept per
+    (speed, gear); at equal force (to 1e-12) the trimmed one, which draws less. The
+    result is a feasible allocation (machine envelopes, battery, grip), not proved the
+    optimum: one factor still scales both axles where the trimmed torques exceed the
+    battery limit. Traction control holding each axle at its grip is the max-effort
+    behaviour of Gillespie, *Fundamentals of Vehicle Dynamics*, SAE 1992, ch. 2
+    ("traction-limited" acceleration); the allocation under a power limit is this
+    module's own.
+    """
+    best, grip_f, grip_r = _solve_allocation(
+        vehicle, src, available_w, resistances, effective_mass, cond, rotating_axle
+    )
+    full_front, full_rear = _available_axle_forces(vehicle, src, np.ones_like(src.input_speed))
+    # Only speeds where some gear's machines give an axle more than its grip: elsewhere
+    # the cut changes nothing.
+    over_grip = np.any((full_front > grip_f) | (full_rear > grip_r), axis=1)
+    if not np.any(over_grip) or not (vehicle.p2_motor is not None or src.axle_torque):
+        return best
+    merged = {f.name: np.array(getattr(best, f.name)) for f in dataclasses.fields(_Allocation)}
+    limited = np.any(best.battery_scale < 1.0, axis=1)
+    # Where the battery does not bind, the cut changes no force (with each axle's sources
+    # cut to its grip, the traction relation has the same root): only what the machines
+    # draw and what the sources give.
+    cheap = np.flatnonzero(over_grip & ~limited)
+    if cheap.size:
+        cut = _trimmed(vehicle, _rows(src, cheap), grip_f[cheap], grip_r[cheap])
+        ones = np.ones_like(cut.input_speed)
+        merged["electric_power"][cheap] = _electric_power_w(vehicle, cut, ones)
+        front_av, rear_av = _available_axle_forces(vehicle, cut, ones)
+        merged["front_available"][cheap], merged["rear_available"][cheap] = front_av, rear_av
+    rows = np.flatnonzero(over_grip & limited)
+    if not rows.size:
+        return _Allocation(**merged)
+    sub = _rows(src, rows)
+    rolling, aero, grade = resistances
+    sub_resistances = (rolling[rows], aero[rows], grade[rows])
+    sub_cond = _rows_of_conditions(cond, rows, src.input_speed.shape[0])
+    sub_rotating = (rotating_axle[0][rows], rotating_axle[1][rows])
+    grip_f, grip_r = grip_f[rows], grip_r[rows]
+    kept = _Allocation(*(getattr(best, f.name)[rows] for f in dataclasses.fields(_Allocation)))
+    last = kept.front + kept.rear
+    for _ in range(_ALLOCATION_ROUNDS):
+        trial, grip_f, grip_r = _solve_allocation(
+            vehicle,
+            _trimmed(vehicle, sub, grip_f, grip_r),
+            available_w,
+            sub_resistances,
+            effective_mass[rows],
+            sub_cond,
+            sub_rotating,
+        )
+        total, kept_total = trial.front + trial.rear, kept.front + kept.rear
+        settled = np.all(np.abs(total - last) <= _ALLOCATION_TOL * np.abs(last))
+        last = total
+        take = total >= kept_total - 1e-12 * np.abs(kept_total)
+        kept = _Allocation(
+            *(
+                np.where(take, getattr(trial, f.name), getattr(kept, f.name))
+                for f in dataclasses.fields(_Allocation)
+            )
+        )
+        if settled:
+            break
+    for f in dataclasses.fields(_Allocation):
+        merged[f.name][rows] = getattr(kept, f.name)
+    return _Allocation(**merged)
+
+
+def _rows(src: _Sources, rows: IntArray) -> _Sources:
+    """The speeds `rows` of `src` (every per-speed array; the gear ratios as they are)."""
+    return _Sources(
+        gear_ratio=src.gear_ratio,
+        input_speed=src.input_speed[rows],
+        engine_torque=src.engine_torque[rows],
+        p2_speed=src.p2_speed[rows],
+        p2_torque=src.p2_torque[rows],
+        axle_speed={n: v[rows] for n, v in src.axle_speed.items()},
+        axle_torque={n: v[rows] for n, v in src.axle_torque.items()},
+        rotating_mass=src.rotating_mass[rows],
+        rotating_front=src.rotating_front[rows],
+    )
+
+
+def _rows_of_conditions(cond: ForceConditions, rows: IntArray, n: int) -> ForceConditions:
+    """`cond` at the speeds `rows` of `n` (a grade per speed is taken at those rows)."""
+    if np.ndim(cond.grade_frac) == 0:
+        return cond
+    grade = np.broadcast_to(np.asarray(cond.grade_frac, dtype=float).reshape(-1), (n,))
+    return dataclasses.replace(cond, grade_frac=grade[rows])
+
+
+def _solve_allocation(
+    vehicle: Vehicle,
+    sources: _Sources,
+    available_w: float,
+    resistances: tuple[FloatArray, FloatArray, FloatArray],
+    effective_mass: FloatArray,
+    cond: ForceConditions,
+    rotating_axle: tuple[FloatArray, FloatArray],
+) -> tuple[_Allocation, FloatArray, FloatArray]:
+    """One allocation of `sources`: the battery factor, the traction limit, and each
+    axle's grip at the solution [N] (`_allocated`)."""
+    rolling, aero, grade = resistances
+    scale, electric = _battery_scale(vehicle, sources, available_w)
+    front_av, rear_av = _available_axle_forces(vehicle, sources, scale)
+    front, rear, grip_f, grip_r = _traction_limited(
+        vehicle, front_av, rear_av, rolling, aero, grade, effective_mass, cond, rotating_axle
+    )
+    at_grip = ((front >= grip_f * (1.0 - 1e-9)) & (front_av > 0.0)) | (
+        (rear >= grip_r * (1.0 - 1e-9)) & (rear_av > 0.0)
+    )
+    slipping = (front < front_av * (1.0 - 1e-9)) | (rear < rear_av * (1.0 - 1e-9))
+    allocation = _Allocation(front, rear, front_av, rear_av, electric, scale, at_grip | slipping)
+    return allocation, grip_f, grip_r
 
 
 def max_wheel_force_n(
@@ -484,6 +761,7 @@ class GearTable:
     effective_mass_kg: FloatArray
     electric_power_w: FloatArray
     battery_scale: FloatArray
+    traction_limited: BoolArray
     has_gears: bool
 
     @property
@@ -507,8 +785,6 @@ def gear_table(vehicle: Vehicle, speed_m_per_s: ArrayLike, cond: ForceConditions
     """Evaluate every source in every gear at the (flattened) speeds."""
     speed = np.maximum(np.asarray(speed_m_per_s, dtype=float).reshape(-1), 0.0)
     src = _sources(vehicle, speed / vehicle.glider.tyre_radius_m, cond)
-    scale, electric = _battery_scale(vehicle, src, electric_power_available_w(vehicle, cond))
-    front_av, rear_av = _available_axle_forces(vehicle, src, scale)
     rolling, aero, grade = (x[:, None] for x in resistance_n(vehicle, speed, cond))
     mass = vehicle_mass_kg(vehicle, cond.loaded)
     effective = mass + vehicle.glider.rotating_mass_kg + src.rotating_mass
@@ -518,20 +794,27 @@ def gear_table(vehicle: Vehicle, speed_m_per_s: ArrayLike, cond: ForceConditions
         wheels + src.rotating_front,
         wheels + src.rotating_mass - src.rotating_front,
     )
-    front, rear = _traction_limited(
-        vehicle, front_av, rear_av, rolling, aero, grade, effective, cond, rotating_axle
+    alloc = _allocated(
+        vehicle,
+        src,
+        electric_power_available_w(vehicle, cond),
+        (rolling, aero, grade),
+        effective,
+        cond,
+        rotating_axle,
     )
-    shape = front.shape
+    shape = alloc.front.shape
     return GearTable(
         speed_m_per_s=speed,
-        front_n=front,
-        rear_n=rear,
-        front_available_n=front_av,
-        rear_available_n=rear_av,
+        front_n=alloc.front,
+        rear_n=alloc.rear,
+        front_available_n=alloc.front_available,
+        rear_available_n=alloc.rear_available,
         resistance_n=np.broadcast_to(rolling + aero + grade, shape),
         effective_mass_kg=np.broadcast_to(effective, shape),
-        electric_power_w=np.broadcast_to(electric, shape),
-        battery_scale=np.broadcast_to(scale, shape),
+        electric_power_w=np.broadcast_to(alloc.electric_power, shape),
+        battery_scale=np.broadcast_to(alloc.battery_scale, shape),
+        traction_limited=np.broadcast_to(alloc.traction_limited, shape),
         has_gears=_gearbox_path(vehicle, cond),
     )
 
@@ -547,7 +830,6 @@ def wheel_force(vehicle: Vehicle, speed_m_per_s: ArrayLike, cond: ForceCondition
         return np.asarray(array[rows, best].reshape(shape), dtype=float)
 
     force = pick(table.force_n)
-    available = pick(table.front_available_n + table.rear_available_n)
     gear = (best + 1 if table.has_gears else np.zeros_like(best)).reshape(shape)
     return WheelForce(
         speed_m_per_s=table.speed_m_per_s.reshape(shape),
@@ -562,7 +844,7 @@ def wheel_force(vehicle: Vehicle, speed_m_per_s: ArrayLike, cond: ForceCondition
         gear=np.asarray(gear, dtype=np.intp),
         electric_power_w=pick(table.electric_power_w),
         battery_limited=pick(table.battery_scale) < 1.0,
-        traction_limited=force < available * (1.0 - 1e-9),
+        traction_limited=np.asarray(table.traction_limited[rows, best].reshape(shape)),
     )
 
 
