@@ -461,6 +461,106 @@ def test_the_discharge_limit_with_discrete_repairs_follows_the_soc_they_leave(
     assert np.sum(clipped[~regen] < 30e3 - 1.0) > 400
 
 
+def _clip_loop(
+    pack: BatteryPack, power: np.ndarray, dt: np.ndarray, soc0: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every step held within both window limits of its own SOC, one step at a time."""
+
+    def held(k: int, p: float, soc: float, h: float) -> float:
+        lo = float(pack.max_charge_power_in_window_w(soc, h))
+        return min(max(p, lo), float(pack.max_discharge_power_in_window_w(soc, h)))
+
+    return _coulomb_loop(pack, power, dt, soc0, held)
+
+
+def _drain_then_hold(pack: BatteryPack) -> tuple[np.ndarray, np.ndarray, float]:
+    """3000 s: 1500 s of 4 kW from 0.03 above the bottom of the window (no limit binds),
+    then 1500 s of 40 kW with 1 MW of regeneration every 7th second (at the bottom each
+    step's limit depends on what the one before left; the regeneration is held to the
+    charge limit)."""
+    n = 3000
+    k = np.arange(n)
+    power = np.where(k < 1500, 4e3, np.where(k % 7 == 6, -1e6, 40e3))
+    return power, np.ones(n), pack.soc_min_frac + 0.03
+
+
+@pytest.mark.parametrize("window_sweeps", [3, 16])
+def test_adaptive_windows_solve_the_clip_as_the_loop_does(
+    monkeypatch: pytest.MonkeyPatch, window_sweeps: int
+) -> None:
+    # `limited_powers` without `settle` (the charge-sustaining search's trace,
+    # `run_ecms._limited_soc`) past its sweeps (2 here): the windows adapt, growing
+    # where a window settles in a few sweeps and, where one has not settled after
+    # `_WINDOW_SWEEPS` (3 forces it at the bottom), keeping the steps it settled and
+    # going on from there. Checked against the loop (SOC to 1e-12) and against fixed
+    # windows of 32.
+    import hevsize.evaluator.battery_path as bp
+
+    monkeypatch.setattr(bp, "_MAX_SWEEPS", 2)
+    monkeypatch.setattr(bp, "_WINDOW_SWEEPS", window_sweeps)
+    pack = vehicle("p2").battery
+    assert pack is not None
+    power, dt, soc0 = _drain_then_hold(pack)
+    sweeps: list[int] = []
+    original = bp._sweep
+
+    def counted(*args: object) -> np.ndarray:
+        sweeps.append(1)
+        return original(*args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(bp, "_sweep", counted)
+    clipped, soc = bp.limited_powers(pack, power, dt, soc0)
+    adaptive = len(sweeps)
+    hand_power, hand_soc = _clip_loop(pack, power, dt, soc0)
+    assert np.max(np.abs(soc - hand_soc)) <= 1e-12
+    np.testing.assert_allclose(clipped, hand_power, rtol=0, atol=1e-6)
+    assert soc.min() >= pack.soc_min_frac - 1e-12
+    assert soc[-1] <= pack.soc_min_frac + 1e-3  # the run reached the bottom
+    # The same steps in fixed windows of 32 (the path a clip with `settle` takes).
+    sweeps.clear()
+    first = 1
+    fixed_power, fixed_soc = bp._limited_windows(
+        pack, power, dt, np.full(power.size + 1, soc0), first, _whole_clip(pack, dt)
+    )
+    assert np.max(np.abs(soc - fixed_soc)) <= 1e-12
+    np.testing.assert_allclose(clipped, fixed_power, rtol=0, atol=1e-6)
+    if window_sweeps == 16:  # the default: fewer sweeps than fixed windows (measured:
+        assert adaptive < len(sweeps)  # 660 against 706, the calm half in few windows)
+
+
+def _whole_clip(pack: BatteryPack, dt: np.ndarray) -> Callable[..., np.ndarray]:
+    """The clip of `limited_powers` without rows, on a slice of steps."""
+
+    def clip(power: np.ndarray, soc: np.ndarray, at: slice | None = None) -> np.ndarray:
+        h = dt if at is None else dt[at]
+        lo = pack.max_charge_power_in_window_w(soc, h)
+        return np.clip(power, lo, pack.max_discharge_power_in_window_w(soc, h))
+
+    return clip
+
+
+def test_a_soc_guess_starts_the_sweeps_and_leaves_the_fixed_point() -> None:
+    # `limited_powers(soc_guess=...)`: from the trace of the unclipped powers, from a
+    # guess far off (the top of the window throughout) and from the flat start, the same
+    # fixed point as the loop; a guess with `settle` is refused (a discrete repair could
+    # settle elsewhere).
+    import hevsize.evaluator.battery_path as bp
+
+    pack = vehicle("p2").battery
+    assert pack is not None
+    power, dt, soc0 = _drain_then_hold(pack)
+    hand_power, hand_soc = _clip_loop(pack, power, dt, soc0)
+    unclipped = bp.battery_trace(pack, power, dt, soc0).soc_frac
+    for guess in (None, unclipped, np.full(power.size + 1, pack.soc_max_frac)):
+        clipped, soc = bp.limited_powers(pack, power, dt, soc0, soc_guess=guess)
+        assert np.max(np.abs(soc - hand_soc)) <= 1e-12
+        np.testing.assert_allclose(clipped, hand_power, rtol=0, atol=1e-6)
+    with pytest.raises(ValueError, match="settle"):
+        bp.limited_powers(
+            pack, power, dt, soc0, np.arange(3), soc_guess=unclipped, settle=lambda s, x: x
+        )
+
+
 @pytest.mark.parametrize("arch", ["p2_p4", "series", "mild48"])
 def test_the_discharge_levels_are_the_picks_of_the_repair(arch: str) -> None:
     # `Repair.discharge_levels` (what the limits' fixed point weighs for a step over its

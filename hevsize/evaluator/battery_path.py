@@ -26,8 +26,12 @@ from hevsize.evaluator.recurrence import soc_recurrence
 #: Picard sweeps of the SOC fixed point before falling back to the explicit time loop
 #: (`battery_trace`) or to windows of steps (`limited_powers`, `_limited_windows`).
 _MAX_SWEEPS = 40
-#: Steps per window of `_limited_windows`.
+#: Steps per window of `_limited_windows` (the first, and the least when they adapt).
 _WINDOW = 32
+#: Longest window of an adaptive `_limited_windows` [steps], and the sweeps a window of it
+#: gets before the steps it settled are kept and the window halves.
+_MAX_WINDOW = 4096
+_WINDOW_SWEEPS = 16
 #: SOC a charging step may end above the top of the window, or a discharging step below
 #: its bottom (rounding) [-].
 WINDOW_TOL_FRAC = 1e-9
@@ -243,6 +247,7 @@ def limited_powers(
     side: str = "charge",
     settle: Callable[[NDArray[np.intp], FloatArray], FloatArray] | None = None,
     charge_rows: NDArray[np.intp] | None = None,
+    soc_guess: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Terminal powers held within the pack's limits at their own actual SOC, and that SOC
     trace (``steps + 1`` values).
@@ -263,6 +268,12 @@ def limited_powers(
     step takes the limit itself (discharge side). `charge_rows` (with
     ``side="discharge"``) are held to the charge limit in the same fixed point
     (regenerating steps, whose cut depends on the SOC the discharge limits leave them).
+
+    `soc_guess` (``steps + 1`` values from `soc0`), where given, starts the sweeps instead
+    of a flat trace: e.g. the trace of the unclipped powers, which the clip changes only
+    after the first step it binds. Without `settle` the clip is continuous in the SOC and
+    the fixed point is the one the flat start reaches (to the sweeps' 1e-15); with
+    `settle` a discrete choice could settle elsewhere, so the guess is for the clip alone.
     """
     if side not in ("charge", "discharge"):
         raise ValueError(f"side must be 'charge' or 'discharge', got {side!r}")
@@ -314,7 +325,10 @@ def limited_powers(
         out[pick] = own
         return out
 
-    soc = np.full(power_w.size + 1, soc0)
+    if soc_guess is not None and settle is not None:
+        raise ValueError("soc_guess is for a clip without settle")
+    soc = np.full(power_w.size + 1, soc0) if soc_guess is None else np.array(soc_guess)
+    soc[0] = soc0
     for _ in range(_MAX_SWEEPS):
         clipped = clip(power_w, soc[:-1])
         new = _sweep(pack, clipped, dt_s, soc0, soc[:-1], clipped < 0.0)
@@ -323,7 +337,8 @@ def limited_powers(
         if not np.any(moved):
             return clip(power_w, soc[:-1]), soc
     # The sweeps are causal: the SOC up to the first step still moving is final.
-    return _limited_windows(pack, power_w, dt_s, soc, int(np.argmax(moved)), clip)
+    first = int(np.argmax(moved))
+    return _limited_windows(pack, power_w, dt_s, soc, first, clip, adaptive=settle is None)
 
 
 def _limited_windows(
@@ -333,6 +348,8 @@ def _limited_windows(
     soc: FloatArray,
     first: int,
     clip: Callable[[FloatArray, FloatArray, slice], FloatArray],
+    *,
+    adaptive: bool = False,
 ) -> tuple[FloatArray, FloatArray]:
     """`limited_powers` from step `first` on (`soc` final up to it), over windows of
     `_WINDOW` steps in turn.
@@ -346,19 +363,38 @@ def _limited_windows(
     least one more of its steps each, so at most ``_WINDOW + 1`` sweeps solve it. (The
     explicit time loop this replaces took 0.25 ms a step; a window's sweep costs about as
     much as one step of it, and settles several steps.)
+
+    `adaptive` (a clip without a discrete `settle`, whose fixed point does not depend on
+    the path): a window that settles in at most 4 sweeps doubles the next (up to
+    `_MAX_WINDOW`: away from the limits a long trace settles in a few sweeps whatever its
+    length, and a window's sweep costs mostly its overhead); one that has not settled
+    after `_WINDOW_SWEEPS` keeps the steps it settled (causal: those before the first
+    step still moving are final, and each sweep settles at least one more), and the next
+    window starts there, half as long (at least `_WINDOW`).
     """
     soc = soc.copy()
     n = power_w.size
-    for a in range(max(first - 1, 0), n, _WINDOW):
-        b = min(a + _WINDOW, n)
+    a, width = max(first - 1, 0), _WINDOW
+    while a < n:
+        b = min(a + width, n)
         at = slice(a, b)
         local = np.full(b - a + 1, soc[a])
-        for _ in range(b - a + 1):
+        sweeps = (b - a + 1) if not adaptive else min(b - a + 1, _WINDOW_SWEEPS)
+        settled, done = False, 0
+        moving = np.zeros(b - a + 1, dtype=bool)
+        while not settled and done < sweeps:
             clipped = clip(power_w[at], local[:-1], at)
             new = _sweep(pack, clipped, dt_s[at], float(soc[a]), local[:-1], clipped < 0.0)
-            settled = not np.any(np.abs(new - local) > 1e-15)
-            local = new
-            if settled:
-                break
-        soc[a : b + 1] = local
+            moving = np.abs(new - local) > 1e-15
+            settled, done, local = not np.any(moving), done + 1, new
+        if settled or not adaptive:
+            soc[a : b + 1] = local
+            if adaptive and done <= 4:
+                width = min(2 * width, _MAX_WINDOW)
+            a = b
+            continue
+        # Entries before the first one still moving are final (local[0] is soc[a]).
+        keep = int(np.argmax(moving))
+        soc[a : a + keep] = local[:keep]
+        a, width = a + keep - 1, max(width // 2, _WINDOW)
     return clip(power_w, soc[:-1], slice(None)), soc

@@ -815,7 +815,12 @@ def _braking_at_actual_limits(
     points = _replace_rows(points, rows, _rows_of(original, rows))
     power, tr = tracer(points)
     own = power[rows]
-    clipped, _ = limited_powers(pack, power, steps.dt_s, float(tr.soc_frac[0]), rows, side="charge")
+    # The trace of the unclipped powers starts the sweeps: the clip moves it only after
+    # the first step it binds (a long BEV range run settles in 2-4 sweeps, not 12).
+    soc0 = float(tr.soc_frac[0])
+    clipped, _ = limited_powers(
+        pack, power, steps.dt_s, soc0, rows, side="charge", soc_guess=tr.soc_frac
+    )
     bound = np.flatnonzero(clipped[rows] > own)
     if not bound.size:
         return points, False
