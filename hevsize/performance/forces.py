@@ -10,7 +10,7 @@ For each vehicle speed the module enumerates the gears of the engine path and, p
    for a series hybrid, the generator output); above it every machine torque is scaled
    by one common factor (a bracketing root search, `_battery_scale`);
 4. the **traction limit** of each axle with dynamic weight transfer (a coupled relation
-   solved by bisection on the total force, `_traction_limited`);
+   solved for the total force by a bracketing root search, `_traction_limited`);
 5. the **allocation to the grip** (`_allocated`): on an axle whose tyres cannot pass what
    its sources give, the machines are cut to the torque the grip passes (the engine
    first) before the battery limit is applied, so no battery power goes into a slipping
@@ -41,7 +41,6 @@ BoolArray = NDArray[np.bool_]
 #: Speed at which the resistances are evaluated at standstill [m/s]: the rolling force at
 #: the onset of motion (``sgn v = +1``) instead of the zero of a vehicle held by its brakes.
 ONSET_SPEED_M_PER_S: float = 1e-6
-_BISECTION_STEPS: int = 48
 
 
 @dataclass(frozen=True)
@@ -347,7 +346,7 @@ def _battery_scale(
     if available_w > 0.0:
         root = find_root(excess, (np.zeros(over.size), np.ones(over.size)), args=tuple(fields))
         scale_over = np.where(root.f_x <= 0.0, root.x, root.bracket[0])
-        # A power that is not a number fits nowhere: no assist (as a bisection gives).
+        # A power that is not a number fits nowhere: no assist.
         scale_over = np.where(np.isfinite(scale_over), scale_over, 0.0)
     else:
         scale_over = np.zeros(over.size)
@@ -435,9 +434,9 @@ def _traction_limited(
     conditions: ForceConditions,
     rotating_axle: tuple[FloatArray, FloatArray],
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Solve ``F = min(F_f,av, μ N_f(F) + m_f a) + min(F_r,av, μ N_r(F) + m_r a)`` by
-    bisection on the source force F: the front and rear forces, and each axle's grip
-    limit ``μ N + m_axle a`` at the solution [N].
+    """Solve ``F = min(F_f,av, μ N_f(F) + m_f a) + min(F_r,av, μ N_r(F) + m_r a)`` for the
+    source force F by a bracketing root search on ``[0, F_f,av + F_r,av]``: the front and
+    rear forces, and each axle's grip limit ``μ N + m_axle a`` at the solution [N].
 
     The grip limit bounds the force at the contact patch. A source's force at the wheel
     also spins up the rotating parts upstream of its tyres (engine, gearbox, machines,
@@ -461,27 +460,58 @@ def _traction_limited(
         rolling.shape,
     )
 
-    def grips(total: FloatArray) -> tuple[FloatArray, FloatArray]:
-        accel = (total - rolling - aero - grade) / effective_mass
-        normal_f, normal_r = axle_normal_loads_n(
-            mass,
-            vehicle.traction,
-            accel_m_per_s2=accel,
-            grade_frac=grade_frac,
-            drag_n=aero,
-        )
-        return (
-            mu * np.maximum(normal_f, 0.0) + rotating_f * accel,
-            mu * np.maximum(normal_r, 0.0) + rotating_r * accel,
-        )
+    shape = np.broadcast_shapes(front_available.shape, rear_available.shape, effective_mass.shape)
 
-    low, high = np.zeros_like(front_available), front_available + rear_available
-    for _ in range(_BISECTION_STEPS):
-        mid = 0.5 * (low + high)
-        grip_f, grip_r = grips(mid)
-        above = np.minimum(front_available, grip_f) + np.minimum(rear_available, grip_r) >= mid
-        low, high = np.where(above, mid, low), np.where(above, high, mid)
-    grip_f, grip_r = grips(low)
+    def flat(values: FloatArray) -> FloatArray:
+        return np.broadcast_to(values, shape).ravel()
+
+    terms = [
+        flat(x) for x in (rolling + grade, aero, effective_mass, grade_frac, rotating_f, rotating_r)
+    ]
+
+    def grips(
+        total: FloatArray,
+        resisting: FloatArray,
+        drag: FloatArray,
+        m_e: FloatArray,
+        theta: FloatArray,
+        m_f: FloatArray,
+        m_r: FloatArray,
+    ) -> tuple[FloatArray, FloatArray]:
+        accel = (total - resisting - drag) / m_e
+        normal_f, normal_r = axle_normal_loads_n(
+            mass, vehicle.traction, accel_m_per_s2=accel, grade_frac=theta, drag_n=drag
+        )
+        return mu * np.maximum(normal_f, 0.0) + m_f * accel, mu * np.maximum(
+            normal_r, 0.0
+        ) + m_r * accel
+
+    def excess(
+        total: FloatArray, f_av: FloatArray, r_av: FloatArray, *args: FloatArray
+    ) -> FloatArray:
+        """Source force less what the tyres pass at it: increasing, its root the answer."""
+        grip_f, grip_r = grips(total, *args)
+        return total - (np.minimum(f_av, grip_f) + np.minimum(r_av, grip_r))
+
+    f_av, r_av = flat(front_available), flat(rear_available)
+    high = f_av + r_av
+    args = (f_av, r_av, *terms)
+    # The tyres pass all the sources give (no root below it): the whole force; nothing
+    # passes even at rest: none.
+    total = np.where(excess(high, *args) <= 0.0, high, 0.0)
+    inside = np.flatnonzero(
+        (excess(high, *args) > 0.0) & (excess(np.zeros_like(high), *args) < 0.0)
+    )
+    if inside.size:
+        root = find_root(
+            excess,
+            (np.zeros(inside.size), high[inside]),
+            args=tuple(a[inside] for a in args),
+        )
+        # The side of the final bracket the tyres can pass (Chandrupatla, *Adv. Eng.
+        # Softw.* 28 (1997) 145-149, via `scipy.optimize.elementwise.find_root`).
+        total[inside] = np.where(root.f_x <= 0.0, root.x, root.bracket[0])
+    grip_f, grip_r = (g.reshape(shape) for g in grips(total, *terms))
     return (
         np.minimum(front_available, grip_f),
         np.minimum(rear_available, grip_r),
