@@ -186,6 +186,19 @@ def test_from_envelope_two_regime_and_losses() -> None:
     assert 0.93 <= motor.peak_efficiency_frac() <= 0.97
 
 
+@pytest.mark.parametrize("field", ["loss_w", "envelope_peak_torque_n_m"])
+def test_a_map_with_a_nan_is_bad_input_naming_the_field(field: str) -> None:
+    # A review found a NaN loss accepted: the max-effort battery factor, a root search on
+    # the machines' power, then found no root and gave no assist at all.
+    import dataclasses
+
+    motor = toy_motor()
+    values = np.array(getattr(motor, field), dtype=float)
+    values.flat[1] = np.nan
+    with pytest.raises(InputError, match=f"{field}: must be finite"):
+        dataclasses.replace(motor, **{field: values})
+
+
 def test_load_motor_is_cached_and_rejects_unknown() -> None:
     assert load_motor("pm49") is load_motor("pm49")
     with pytest.raises(InputError, match="unknown"):

@@ -257,6 +257,31 @@ def test_no_battery_power_is_spent_on_a_slipping_axle() -> None:
     assert bool(point.traction_limited)
 
 
+def test_a_p2_the_engine_leaves_no_grip_to_draws_nothing() -> None:
+    # The shipped P2 + P4 SUV at 12 m/s on a 50 % grade, SOC 0.2 (battery and front tyres
+    # both bind; first gear): the engine alone fills the front grip, so the P2 is cut to
+    # 0 N m and all the battery power goes to the rear e-axle. The electrical power is
+    # then exactly the rear machine's at the torque of its delivered force. A review found
+    # the cut leaving ~3e-14 N m, charged the P2's no-load loss (741 W): 9598.73 N, where
+    # its brute-force best split (rear torque on 8001 points, the P2 given the rest of the
+    # power, traction limit with weight transfer) was 9645.11 N.
+    from hevsize.spec.common import load_file
+    from hevsize.spec.vehicle import VehicleFile
+
+    path = Path(__file__).parents[1] / "requirements_specs" / "vehicle_p2_p4_hybrid_suv.yaml"
+    suv = load_file(VehicleFile, path).build()
+    point = max_wheel_force_n(suv, 12.0, soc_frac=0.2, grade_frac=0.5)
+    assert bool(point.battery_limited) and bool(point.traction_limited)
+    axle, radius = suv.rear_axle, suv.glider.tyre_radius_m
+    assert axle is not None
+    wheel = 12.0 / radius
+    torque = axle.reduction.input_torque_n_m(float(point.rear_force_n) * radius, wheel)
+    rear_w, _ = axle.motor.electrical_power_w(axle.reduction.input_speed_rad_per_s(wheel), torque)
+    assert float(point.electric_power_w) == pytest.approx(float(rear_w), rel=1e-9)
+    # Within the brute force's grid resolution of its best (8001 points: 1e-4).
+    assert float(point.force_n) == pytest.approx(9645.11, rel=1e-4)
+
+
 def test_top_speed_power_balance_by_hand() -> None:
     # Drag only: η P = ½ ρ C_d A v³ -> v = (2·60 000/(1.225·0.66))^(1/3) = 52.94 m/s
     g = Glider(mass_kg=1500.0, tyre_radius_m=0.3, crr=0.0, cd=0.3, frontal_area_m2=2.2)

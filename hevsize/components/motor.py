@@ -163,6 +163,19 @@ class MotorMap:
                 problems.append((name, "must be strictly increasing with >= 2 points"))
         if self.loss_w.shape != (speed.size, torque.size):
             problems.append(("loss_w", f"shape must be {(speed.size, torque.size)}"))
+        for name in (
+            "speed_grid_rad_per_s",
+            "torque_grid_n_m",
+            "loss_w",
+            "envelope_speed_rad_per_s",
+            "envelope_peak_torque_n_m",
+            "envelope_gen_torque_n_m",
+            "envelope_continuous_torque_n_m",
+        ):
+            if not np.all(np.isfinite(getattr(self, name))):
+                # A NaN loss makes the power of every point interpolated from it NaN: the
+                # max-effort battery factor, a root search on that power, would find none.
+                problems.append((name, "must be finite (no NaN or infinity)"))
         env = self.envelope_speed_rad_per_s
         for name in (
             "envelope_peak_torque_n_m",

@@ -319,7 +319,9 @@ def _battery_scale(
     limit the factor is the root of ``P(k) - P_avail`` in [0, 1], found elementwise by
     Chandrupatla's bracketing method (`scipy.optimize.elementwise.find_root`; Chandrupatla,
     *Adv. Eng. Softw.* 28 (1997) 145-149) to 4 machine epsilons; the side of the final
-    bracket that fits is kept, so the power never exceeds the limit.
+    bracket that fits is kept, so the power does not exceed the limit wherever some factor
+    fits. (A machine at a factor of 0 still counts its no-load loss: where that alone
+    exceeds the limit, the factor is 0 and the power reported is that loss.)
     """
     full = _electric_power_w(vehicle, src, np.ones_like(src.input_speed))
     over = np.flatnonzero(full > available_w)
@@ -562,7 +564,11 @@ def _trimmed(
         gearbox_full = _wheel_force(src.engine_torque + src.p2_torque * vehicle.p2_ratio, *args)
         target = np.clip(front_need, engine_force, gearbox_full)
         needed = (_input_torque_n_m(target, *args) - src.engine_torque) / vehicle.p2_ratio
-        cut = np.clip(needed, 0.0, src.p2_torque)
+        # Where the engine alone fills the grip the P2 is cut to exactly 0: the inverse
+        # leaves ~3e-14 N m there, which would be charged the machine's no-load loss
+        # (`_electric_power_w` counts a machine at any torque above 0; review finding:
+        # up to 0.5 % of force short of the best split where battery and tyres bind).
+        cut = np.where(target <= engine_force, 0.0, np.clip(needed, 0.0, src.p2_torque))
         p2_torque = np.where(full_front > grip_front, cut, src.p2_torque)
         gearbox_force = _wheel_force(src.engine_torque + p2_torque * vehicle.p2_ratio, *args)
     for name, axle in (("front", vehicle.front_axle), ("rear", vehicle.rear_axle)):
