@@ -88,6 +88,18 @@ def _envelope_peak_power_w(speed_rad_per_s: FloatArray, torque_n_m: FloatArray) 
     return float(np.max(speed_rad_per_s * torque_n_m))
 
 
+#: The array fields of `MotorMap` (frozen, and checked finite, on construction).
+_ARRAY_FIELDS = (
+    "speed_grid_rad_per_s",
+    "torque_grid_n_m",
+    "loss_w",
+    "envelope_speed_rad_per_s",
+    "envelope_peak_torque_n_m",
+    "envelope_gen_torque_n_m",
+    "envelope_continuous_torque_n_m",
+)
+
+
 @dataclass(frozen=True, eq=False)
 class MotorMap:
     """An electric machine with its inverter: loss table, envelopes, mass and inertia.
@@ -140,15 +152,7 @@ class MotorMap:
     source: str = field(default="")
 
     def __post_init__(self) -> None:
-        for name in (
-            "speed_grid_rad_per_s",
-            "torque_grid_n_m",
-            "loss_w",
-            "envelope_speed_rad_per_s",
-            "envelope_peak_torque_n_m",
-            "envelope_gen_torque_n_m",
-            "envelope_continuous_torque_n_m",
-        ):
+        for name in _ARRAY_FIELDS:
             object.__setattr__(self, name, _frozen(getattr(self, name)))
         problems = self._problems()
         if problems:
@@ -163,15 +167,7 @@ class MotorMap:
                 problems.append((name, "must be strictly increasing with >= 2 points"))
         if self.loss_w.shape != (speed.size, torque.size):
             problems.append(("loss_w", f"shape must be {(speed.size, torque.size)}"))
-        for name in (
-            "speed_grid_rad_per_s",
-            "torque_grid_n_m",
-            "loss_w",
-            "envelope_speed_rad_per_s",
-            "envelope_peak_torque_n_m",
-            "envelope_gen_torque_n_m",
-            "envelope_continuous_torque_n_m",
-        ):
+        for name in _ARRAY_FIELDS:
             if not np.all(np.isfinite(getattr(self, name))):
                 # A NaN loss makes the power of every point interpolated from it NaN: the
                 # max-effort battery factor, a root search on that power, would find none.
