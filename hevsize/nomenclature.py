@@ -43,6 +43,7 @@ MODULES = (
     "hevsize.evaluator.rule_based",
     "hevsize.evaluator.candidates",
     "hevsize.performance",
+    "hevsize.performance.sources",
     "hevsize.performance.forces",
     "hevsize.performance.acceleration",
     "hevsize.performance.limits",

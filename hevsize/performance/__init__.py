@@ -1,10 +1,11 @@
 """Forward max-effort performance of a `hevsize.vehicle.Vehicle`.
 
-Modules: `forces` (maximum wheel force per speed: sources, gears, battery and traction
-limits; tractive-effort curves), `acceleration` (forward integration with shifts and
-clutch launch), `limits` (top speed, gradeability, start on grade). `evaluate_performance`
-is the orchestrator: it lists the checks and holds no equations. See
-``docs/performance.md``.
+Modules: `forces` (maximum wheel force per speed: the gear choice and tractive-effort
+curves), `sources` (source torques per speed and gear, the battery's factor on the
+machines), `grip` (traction limit and the allocation of the sources to it),
+`acceleration` (forward integration with shifts and clutch launch), `limits` (top speed,
+gradeability, start on grade). `evaluate_performance` is the orchestrator: it lists the
+checks and holds no equations. See ``docs/performance.md``.
 """
 
 from __future__ import annotations
