@@ -484,7 +484,7 @@ def _drain_then_hold(pack: BatteryPack) -> tuple[np.ndarray, np.ndarray, float]:
     return power, np.ones(n), pack.soc_min_frac + 0.03
 
 
-@pytest.mark.parametrize("window_sweeps", [3, 16])
+@pytest.mark.parametrize("window_sweeps", [1, 3, 16])
 def test_adaptive_windows_solve_the_clip_as_the_loop_does(
     monkeypatch: pytest.MonkeyPatch, window_sweeps: int
 ) -> None:
@@ -492,8 +492,9 @@ def test_adaptive_windows_solve_the_clip_as_the_loop_does(
     # `run_ecms._limited_soc`) past its sweeps (2 here): the windows adapt, growing
     # where a window settles in a few sweeps and, where one has not settled after
     # `_WINDOW_SWEEPS` (3 forces it at the bottom), keeping the steps it settled and
-    # going on from there. Checked against the loop (SOC to 1e-12) and against fixed
-    # windows of 32.
+    # going on from there; 1 is taken as 2 (a review found it looping for ever: one
+    # sweep may settle nothing but the window's start). Checked against the loop (SOC to
+    # 1e-12) and against fixed windows of 32.
     import hevsize.evaluator.battery_path as bp
 
     monkeypatch.setattr(bp, "_MAX_SWEEPS", 2)
@@ -559,6 +560,51 @@ def test_a_soc_guess_starts_the_sweeps_and_leaves_the_fixed_point() -> None:
         bp.limited_powers(
             pack, power, dt, soc0, np.arange(3), soc_guess=unclipped, settle=lambda s, x: x
         )
+    bad = unclipped.copy()
+    bad[100] = np.nan
+    for wrong in (bad, unclipped[:-1]):
+        with pytest.raises(ValueError, match="finite SOCs"):
+            bp.limited_powers(pack, power, dt, soc0, soc_guess=wrong)
+
+
+def test_the_regeneration_cut_starts_from_the_unclipped_trace(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # `limits._braking_at_actual_limits` hands `limited_powers` the trace of the unclipped
+    # powers, the fixed point wherever no clip binds: the shipped BEV compact over 10 UDDS
+    # from the middle of its window settles in 1 sweep, where the same call from a flat
+    # trace takes several (12 on the sizing's 29-UDDS range runs), to the same result.
+    import hevsize.evaluator.battery_path as bp
+    import hevsize.evaluator.limits as limits
+
+    counts: list[tuple[int, int]] = []
+    original, inner = bp.limited_powers, bp._sweep
+    calls = [0]
+
+    def sweep(*a: object) -> np.ndarray:
+        calls[0] += 1
+        return inner(*a)  # type: ignore[arg-type]
+
+    def counted(*args: object, **kwargs: object) -> tuple[np.ndarray, np.ndarray]:
+        if kwargs.get("soc_guess") is None:  # the other fixed points of the limits
+            return original(*args, **kwargs)  # type: ignore[arg-type]
+        calls[0] = 0
+        guessed = original(*args, **kwargs)  # type: ignore[arg-type]
+        with_guess = calls[0]
+        calls[0] = 0
+        flat = original(*args, **{**kwargs, "soc_guess": None})  # type: ignore[arg-type]
+        counts.append((with_guess, calls[0]))
+        np.testing.assert_allclose(guessed[0], flat[0], rtol=0, atol=1e-6)
+        return guessed
+
+    monkeypatch.setattr(bp, "_sweep", sweep)
+    monkeypatch.setattr(limits, "limited_powers", counted)
+    bev = load_vehicle(ROOT / "requirements_specs" / "vehicle_bev_compact.yaml")
+    udds = load_cycle("udds")
+    n = udds.speed_m_per_s.size
+    ten = Cycle("udds x10", np.arange(10 * n) * 1.0, np.tile(udds.speed_m_per_s, 10))
+    evaluate(bev, ten)
+    assert counts and all(g == 1 < f for g, f in counts), counts
 
 
 @pytest.mark.parametrize("arch", ["p2_p4", "series", "mild48"])

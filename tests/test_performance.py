@@ -225,13 +225,14 @@ def test_battery_power_goes_to_the_axle_that_can_use_it() -> None:
     mu_m_g_b = 0.9 * 1500.0 * G * 0.6
     transfer = 1.0 + 0.9 * 0.55 / 2.7
     force = (mu_m_g_b + 1800.0) / transfer
-    # The rounds settle on the grip of their own solution to 1e-6 (geometric, ratio
-    # (mu h/L) / (1 + mu h/L) = 0.155 per round): 2e-5 covers what they leave.
+    # The hand result is the rounds' fixed point, and here they reach it: from the second
+    # round the cut torques fit the battery (factor 1), so the front is cut to its own
+    # grip; 1e-9 is rounding with room.
     assert float(point.rear_force_n) == pytest.approx(1800.0, rel=1e-9)
-    assert float(point.force_n) == pytest.approx(force, rel=2e-5)
-    assert float(point.front_force_n) == pytest.approx(force - 1800.0, rel=2e-5)
+    assert float(point.force_n) == pytest.approx(force, rel=1e-9)
+    assert float(point.front_force_n) == pytest.approx(force - 1800.0, rel=1e-9)
     drawn = (force - 1800.0) * 6.0 + 10_800.0
-    assert float(point.electric_power_w) == pytest.approx(drawn, rel=2e-5)
+    assert float(point.electric_power_w) == pytest.approx(drawn, rel=1e-9)
     assert float(point.electric_power_w) <= 50e3
     assert bool(point.traction_limited) and not bool(point.battery_limited)
     assert float(point.force_n) > (mu_m_g_b + 1087.0) / transfer + 500.0

@@ -325,8 +325,11 @@ def limited_powers(
         out[pick] = own
         return out
 
-    if soc_guess is not None and settle is not None:
-        raise ValueError("soc_guess is for a clip without settle")
+    if soc_guess is not None:
+        if settle is not None:
+            raise ValueError("soc_guess is for a clip without settle")
+        if np.shape(soc_guess) != (power_w.size + 1,) or not np.all(np.isfinite(soc_guess)):
+            raise ValueError(f"soc_guess must be {power_w.size + 1} finite SOCs")
     soc = np.full(power_w.size + 1, soc0) if soc_guess is None else np.array(soc_guess)
     soc[0] = soc0
     for _ in range(_MAX_SWEEPS):
@@ -379,7 +382,9 @@ def _limited_windows(
         b = min(a + width, n)
         at = slice(a, b)
         local = np.full(b - a + 1, soc[a])
-        sweeps = (b - a + 1) if not adaptive else min(b - a + 1, _WINDOW_SWEEPS)
+        # At least 2 sweeps: the first settles the window's first step, the second shows
+        # it (with 1, a window could keep only its start and never move on).
+        sweeps = (b - a + 1) if not adaptive else min(b - a + 1, max(_WINDOW_SWEEPS, 2))
         settled, done = False, 0
         moving = np.zeros(b - a + 1, dtype=bool)
         while not settled and done < sweeps:
