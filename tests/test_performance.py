@@ -283,6 +283,20 @@ def test_a_p2_the_engine_leaves_no_grip_to_draws_nothing() -> None:
     assert float(point.force_n) == pytest.approx(9645.11, rel=1e-4)
 
 
+def test_a_grade_per_speed_of_any_shape_is_each_points_own() -> None:
+    # `max_wheel_force_n` with 2-D speeds and grades of that shape (the docstring's "an
+    # array of the speeds' shape"): each point equals its own scalar evaluation. A review
+    # found the 2-D grade refused (a numpy broadcast error) though the speeds were flattened.
+    vehicle = bev(glider(), power_w=150e3, base_rad_per_s=400.0, max_rad_per_s=1400.0)
+    speed = np.array([[0.0, 6.0], [15.0, 30.0]])
+    grade = np.array([[0.3, 0.1], [0.05, 0.0]])
+    grid = max_wheel_force_n(vehicle, speed, soc_frac=0.5, grade_frac=grade)
+    assert grid.force_n.shape == speed.shape
+    for v, g, f in zip(speed.ravel(), grade.ravel(), grid.force_n.ravel(), strict=True):
+        alone = max_wheel_force_n(vehicle, float(v), soc_frac=0.5, grade_frac=float(g))
+        assert float(f) == pytest.approx(float(alone.force_n), rel=1e-12)
+
+
 def test_top_speed_power_balance_by_hand() -> None:
     # Drag only: η P = ½ ρ C_d A v³ -> v = (2·60 000/(1.225·0.66))^(1/3) = 52.94 m/s
     g = Glider(mass_kg=1500.0, tyre_radius_m=0.3, crr=0.0, cd=0.3, frontal_area_m2=2.2)

@@ -23,6 +23,7 @@ and keeps the gear of the largest force (ties to the lowest gear). Steps 1-3 are
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -188,7 +189,11 @@ class GearTable:
 
 
 def gear_table(vehicle: Vehicle, speed_m_per_s: ArrayLike, cond: ForceConditions) -> GearTable:
-    """Evaluate every source in every gear at the (flattened) speeds."""
+    """Evaluate every source in every gear at the (flattened) speeds (a grade per speed
+    flattened with them)."""
+    if np.ndim(cond.grade_frac) > 0:
+        grade = np.broadcast_to(np.asarray(cond.grade_frac, dtype=float), np.shape(speed_m_per_s))
+        cond = dataclasses.replace(cond, grade_frac=grade.reshape(-1))
     speed = np.maximum(np.asarray(speed_m_per_s, dtype=float).reshape(-1), 0.0)
     src = _sources(vehicle, speed / vehicle.glider.tyre_radius_m, cond)
     rolling, aero, grade = (x[:, None] for x in resistance_n(vehicle, speed, cond))
