@@ -22,7 +22,6 @@ from hevsize.performance.sources import (
     _available_axle_forces,
     _battery_scale,
     _electric_power_w,
-    _input_torque_n_m,
     _rows,
     _Sources,
     _wheel_force,
@@ -134,19 +133,25 @@ def _grips(
 
 
 def _trimmed(
-    vehicle: Vehicle, src: _Sources, grip_front: FloatArray, grip_rear: FloatArray
+    vehicle: Vehicle,
+    src: _Sources,
+    full: tuple[FloatArray, FloatArray],
+    grip_front: FloatArray,
+    grip_rear: FloatArray,
 ) -> _Sources:
-    """`src` with each machine's torque cut to what its axle's grip passes [N m].
+    """`src` with each machine's torque cut to what its axle's grip passes [N m]
+    (`full`: the front and rear forces of `src` uncut, `_available_axle_forces` at 1).
 
     On the front axle the engine goes first (it draws no battery power and is never
     cut), then the P2 on the gearbox input, then a front e-axle; on the rear the rear
     e-axle. An axle whose sources give no more than its grip keeps its torques. The
-    cut torques give the grip force exactly (`_input_torque_n_m`), so the axle still
+    cut torques give the grip force exactly (the drive-direction input torque of the
+    transmission, `Gearbox.input_torque_n_m`, 0 where no force is asked), so the axle still
     transmits its grip while the battery power the slipping torque would have drawn is
     left to the other axle (`_allocated`).
     """
     radius = vehicle.glider.tyre_radius_m
-    full_front, full_rear = _available_axle_forces(vehicle, src, np.ones_like(src.input_speed))
+    full_front, full_rear = full
     p2_torque = src.p2_torque
     axle_torque = dict(src.axle_torque)
     front_need = np.maximum(grip_front, 0.0)
@@ -158,7 +163,8 @@ def _trimmed(
         engine_force = _wheel_force(src.engine_torque, *args)
         gearbox_full = _wheel_force(src.engine_torque + src.p2_torque * vehicle.p2_ratio, *args)
         target = np.clip(front_need, engine_force, gearbox_full)
-        needed = (_input_torque_n_m(target, *args) - src.engine_torque) / vehicle.p2_ratio
+        grip_in = gearbox.input_torque_n_m(target * radius, src.wheel_speed, gearbox.gear_numbers)
+        needed = (np.where(target > 0.0, grip_in, 0.0) - src.engine_torque) / vehicle.p2_ratio
         # Where the engine alone fills the grip the P2 is cut to exactly 0: the inverse
         # leaves ~3e-14 N m there, which would be charged the machine's no-load loss
         # (`_electric_power_w` counts a machine at any torque above 0; review finding:
@@ -169,15 +175,14 @@ def _trimmed(
     for name, axle in (("front", vehicle.front_axle), ("rear", vehicle.rear_axle)):
         if name not in src.axle_torque or axle is None:
             continue
-        red, speed = axle.reduction, src.axle_speed[name]
-        spin = red.as_gearbox.spin_loss_torque_n_m(speed)
         if name == "front":
             need, binds = np.maximum(front_need - gearbox_force, 0.0), full_front > grip_front
         else:
             need, binds = np.maximum(grip_rear, 0.0), full_rear > grip_rear
-        needed = _input_torque_n_m(need, speed, red.ratio, spin, red.efficiency_frac, radius)
-        full = src.axle_torque[name]
-        axle_torque[name] = np.where(binds, np.clip(needed, 0.0, full), full)
+        grip_in = axle.reduction.input_torque_n_m(need * radius, src.wheel_speed)
+        needed = np.where(need > 0.0, grip_in, 0.0)
+        peak = src.axle_torque[name]
+        axle_torque[name] = np.where(binds, np.clip(needed, 0.0, peak), peak)
     return dataclasses.replace(src, p2_torque=p2_torque, axle_torque=axle_torque)
 
 
@@ -247,15 +252,17 @@ def _allocated(problem: _Problem, src: _Sources) -> _Allocation:
     # draw and what the sources give.
     cheap = np.flatnonzero(over_grip & ~limited)
     if cheap.size:
-        cut = _trimmed(vehicle, _rows(src, cheap), grip_f[cheap], grip_r[cheap])
+        uncut = (full_front[cheap], full_rear[cheap])
+        cut = _trimmed(vehicle, _rows(src, cheap), uncut, grip_f[cheap], grip_r[cheap])
         ones = np.ones_like(cut.input_speed)
         merged["electric_power"][cheap] = _electric_power_w(vehicle, cut, ones)
         front_av, rear_av = _available_axle_forces(vehicle, cut, ones)
         merged["front_available"][cheap], merged["rear_available"][cheap] = front_av, rear_av
     rows = np.flatnonzero(over_grip & limited)
     if rows.size:
+        uncut = (full_front[rows], full_rear[rows])
         kept = _rounds(
-            problem.at(rows), _rows(src, rows), best.at(rows), grip_f[rows], grip_r[rows]
+            problem.at(rows), _rows(src, rows), uncut, best.at(rows), grip_f[rows], grip_r[rows]
         )
         for f in dataclasses.fields(_Allocation):
             merged[f.name][rows] = getattr(kept, f.name)
@@ -263,15 +270,21 @@ def _allocated(problem: _Problem, src: _Sources) -> _Allocation:
 
 
 def _rounds(
-    problem: _Problem, src: _Sources, kept: _Allocation, grip_f: FloatArray, grip_r: FloatArray
+    problem: _Problem,
+    src: _Sources,
+    full: tuple[FloatArray, FloatArray],
+    kept: _Allocation,
+    grip_f: FloatArray,
+    grip_r: FloatArray,
 ) -> _Allocation:
     """Up to `_ALLOCATION_ROUNDS` rounds of `_allocated` from `kept` (the one-factor
-    allocation) and its grips: cut to the grip of the last round, battery factor, traction
-    limit; the largest force per (speed, gear) kept, the rounds stopped once no force
-    moves by more than `_ALLOCATION_TOL`."""
+    allocation) and its grips: cut to the grip of the last round, battery factor,
+    traction limit; the largest force per (speed, gear) kept, the rounds stopped once no
+    force moves by more than `_ALLOCATION_TOL`. `full`: the uncut forces of `src`, the
+    same every round."""
     last = kept.front + kept.rear
     for _ in range(_ALLOCATION_ROUNDS):
-        trial, grip_f, grip_r = problem.solve(_trimmed(problem.vehicle, src, grip_f, grip_r))
+        trial, grip_f, grip_r = problem.solve(_trimmed(problem.vehicle, src, full, grip_f, grip_r))
         total, kept_total = trial.front + trial.rear, kept.front + kept.rear
         settled = np.all(np.abs(total - last) <= _ALLOCATION_TOL * np.abs(last))
         last = total

@@ -131,6 +131,7 @@ class _Sources:
     """Per (speed, gear) source torques, speeds and reflected masses."""
 
     gear_ratio: FloatArray  # (G,) overall ratio of the gearbox path, or (1,) of zeros
+    wheel_speed: FloatArray  # (n, 1) wheel speed
     input_speed: FloatArray  # (n, G) gearbox input speed
     engine_torque: FloatArray  # (n, G) at the gearbox input
     p2_speed: FloatArray  # (n, G)
@@ -194,6 +195,7 @@ def _sources(vehicle: Vehicle, wheel_speed: FloatArray, conditions: ForceConditi
     scale = 1.0 if conditions.powertrain_inertia else 0.0
     return _Sources(
         gear_ratio=ratio,
+        wheel_speed=wheel_speed[:, None],
         input_speed=input_speed,
         engine_torque=engine_torque,
         p2_speed=p2_speed,
@@ -318,6 +320,7 @@ def _elements(src: _Sources, flat: IntArray) -> _Sources:
 
     return dataclasses.replace(
         src,
+        wheel_speed=pick(src.wheel_speed),
         input_speed=pick(src.input_speed),
         p2_speed=pick(src.p2_speed),
         p2_torque=pick(src.p2_torque),
@@ -330,6 +333,7 @@ def _rows(src: _Sources, rows: IntArray) -> _Sources:
     """The speeds `rows` of `src` (every per-speed array; the gear ratios as they are)."""
     return _Sources(
         gear_ratio=src.gear_ratio,
+        wheel_speed=src.wheel_speed[rows],
         input_speed=src.input_speed[rows],
         engine_torque=src.engine_torque[rows],
         p2_speed=src.p2_speed[rows],
@@ -353,22 +357,6 @@ def _wheel_force(
     return np.maximum(torque_in - np.where(speed_in > 0.0, spin, 0.0), 0.0) * (
         ratio * efficiency / radius
     )
-
-
-def _input_torque_n_m(
-    force_n: FloatArray,
-    speed_in: FloatArray,
-    ratio: FloatArray | float,
-    spin: FloatArray,
-    efficiency: float,
-    radius: float,
-) -> FloatArray:
-    """Input torque whose `_wheel_force` is `force_n` (>= 0): ``F r / (i η) + T_spin``,
-    0 where the force is 0 (the inverse of `_wheel_force` on its rising part)."""
-    ratio_arr = np.asarray(ratio, dtype=float)
-    safe = np.where(ratio_arr > 0.0, ratio_arr, 1.0)
-    torque = force_n * radius / (safe * efficiency) + np.where(speed_in > 0.0, spin, 0.0)
-    return np.where((force_n > 0.0) & (ratio_arr > 0.0), torque, 0.0)
 
 
 def _available_axle_forces(
