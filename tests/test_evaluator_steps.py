@@ -135,6 +135,79 @@ def test_regen_step_at_the_battery_charge_limit() -> None:
     assert p["friction_brake_force_n"][0] < -2000.0
 
 
+def test_p2_regenerates_in_the_gear_that_returns_the_most_power() -> None:
+    """A light braking step (300 N at 15 m/s, 4 275 W at the gearbox input in every gear:
+    300 * 0.3 * 0.95 * 50 rad/s) on a front-drive P2 car without a rear axle. By hand,
+    with the analytic machine (ratio 1, so the P2 turns at i * 50 rad/s with torque
+    -85.5 / i N m), the electrical power ``w T + P_loss`` in gears 1-4 (i = 14, 8, 5.2, 4)
+    is -3 450.2, -3 845.7, -3 963.7 and -3 992.4 W: top gear returns the most. The gear of
+    most capacity, the rule before, was second (3 509 N, as in first: the machine is at
+    its constant power in both; 2 339 N in top), where the losses at 400 rad/s take 429 W
+    against 283 W in top."""
+    box = Gearbox(gear_ratios=(3.5, 2.0, 1.3, 1.0), final_drive_ratio=4.0, efficiency_frac=0.95)
+    p2 = Vehicle(
+        name="p2",
+        architecture=Architecture.p2,
+        glider=GLIDER,
+        engine=load_engine("si95"),
+        gearbox=box,
+        p2_motor=MACHINE,
+        battery=PACK,
+    )
+    p = braking_block(Powertrain(p2), one_step(-300.0, 15.0), -1e6, False)
+    assert p["gear"][0] == 4
+    assert p["front_force_n"][0] == pytest.approx(-300.0, rel=1e-12)
+    torque = -300.0 * 0.3 * 0.95 / 4.0
+    assert p["p2_torque_n_m"][0] == pytest.approx(torque, rel=1e-12)
+    hand = 200.0 * torque + analytic_loss_w(200.0, torque)
+    assert hand == pytest.approx(-3992.4, abs=0.1)
+    # The table interpolates the analytic loss: 1e-3 of the power (the gears are 0.7 % apart).
+    assert p["p2_electrical_power_w"][0] == pytest.approx(hand, rel=1e-3)
+
+
+def test_p2_regeneration_on_a_cycle_takes_the_least_loss_gear() -> None:
+    """The shipped P2 + P4 SUV on UDDS: on every braking step where the P2 regenerates,
+    its electrical power is the least over the gears that can take the same front force at
+    an allowed P2 speed, evaluated here from the gearbox's overrun model and the machine's
+    map (to 1e-9 relative). Before, 186 of its 317 regenerating steps ran in a lossier gear,
+    and at t = 815 s (109.2 N front) first gear drew +16 W, so the P2 did not regenerate
+    at all where top gear returns 1 264 W (a review's hand table)."""
+    from hevsize.api import load_vehicle
+    from hevsize.cycles import load_cycle
+    from hevsize.evaluator import evaluate
+
+    root = Path(__file__).resolve().parents[1]
+    suv = load_vehicle(root / "requirements_specs" / "vehicle_p2_p4_hybrid_suv.yaml")
+    gb, p2, r = suv.gearbox, suv.p2_motor, suv.glider.tyre_radius_m
+    assert gb is not None and p2 is not None
+    frame = evaluate(suv, load_cycle("udds")).to_dataframe()
+    regen = frame[(frame["mode_name"] == "braking") & (frame["front_force_n"] < 0.0)]
+    # Steps at the battery's charge limit (forces scaled down to it) return the limit in
+    # any gear: they are left out (18 of 338).
+    assert suv.battery is not None
+    limit = suv.battery.max_charge_power_in_window_w(
+        regen["soc_frac"].to_numpy(), regen["dt_s"].to_numpy()
+    )
+    at_limit = regen["battery_power_w"].to_numpy() <= limit * (1.0 - 1e-9)
+    assert 0 < np.count_nonzero(at_limit) <= 30
+    regen = regen[~at_limit]
+    assert len(regen) > 200
+    ww = regen["speed_m_per_s"].to_numpy()[:, np.newaxis] / r
+    force = regen["front_force_n"].to_numpy()[:, np.newaxis]
+    gears = gb.gear_numbers
+    w_p2 = suv.p2_ratio * gb.input_speed_rad_per_s(ww, gears)
+    t_p2 = gb.input_torque_n_m(force * r, ww, gears) / suv.p2_ratio
+    power, _ = p2.electrical_power_w(w_p2, t_p2)
+    # Inside the envelope to 1e-6 N m (a force at a gear's capacity is on its edge).
+    inside = (w_p2 <= p2.max_speed_rad_per_s) & (t_p2 >= p2.max_gen_torque_n_m(w_p2) - 1e-6)
+    least = np.min(np.where(inside, power, np.inf), axis=1)
+    chosen = regen["p2_electrical_power_w"].to_numpy()
+    np.testing.assert_allclose(chosen, least, rtol=1e-9, atol=1e-9)
+    step = frame.iloc[814]
+    assert step["front_force_n"] == pytest.approx(-109.225, abs=1e-3)
+    assert step["p2_electrical_power_w"] < -1250.0
+
+
 def test_radix_bisection_equals_plain_bisection() -> None:
     """`braking._bisect_scale` reproduces 40 plain bisection steps bit for bit."""
     from hevsize.evaluator.blocks import _battery_power

@@ -7,9 +7,9 @@ Rule (deterministic, no candidate search), for a braking demand ``B = -F > 0``:
 2. rear regeneration ``F_r = min(share_max * B, F_r,max)`` with ``share_max`` the brake-balance
    limit ``vehicle.brakes.max_rear_brake_frac`` and ``F_r,max`` the force at the rear
    machine's peak generating torque through its reduction (overrun efficiency and spin drag);
-3. the front axle takes ``B - F_r``: regeneration up to the front machine's limit (P2
-   through the gearbox in the gear that allows the most, or the front e-axle), the rest
-   friction;
+3. the front axle takes ``B - F_r``: regeneration up to the front machine's limit (the
+   P2 through the gearbox in the gear that returns the most electrical power at the force
+   that gear can take, `_p2_regen_gear`; or the front e-axle), the rest friction;
 4. if the battery's charge power limit is exceeded, both regenerative forces are scaled by
    one factor found by bisection so the terminal power equals the limit; the rest friction.
 
@@ -59,21 +59,38 @@ def _axle_capacity_n(axle: ElectricAxle | None, wheel_speed: FloatArray, r_m: fl
     return np.where(w_m <= axle.motor.max_speed_rad_per_s, np.maximum(cap, 0.0), 0.0)
 
 
-def _p2_capacity(
-    pt: Powertrain, wheel_speed: FloatArray, r_m: float
-) -> tuple[FloatArray, FloatArray]:
-    """Best gear for P2 regeneration and its braking force capacity [N, >= 0]."""
-    veh, gb = pt.vehicle, pt.gearbox
+def _p2_regen_gear(pt: Powertrain, s: Steps, wanted_n: FloatArray) -> tuple[IntArray, FloatArray]:
+    """Gear for P2 regeneration of the front braking force `wanted_n` [N, >= 0] (flat
+    steps `s`), and the force the P2 takes in it [N, >= 0].
+
+    In each gear whose P2 speed is allowed the P2 takes ``min(wanted, capacity)``, the
+    capacity being its peak generating torque through the gearbox (overrun ``T_in = T_w
+    eta / i + T_spin`` solved for ``T_w``); the gear chosen returns the most electrical
+    power at that force: for a force every gear can take, the gear of least loss. (The
+    gear of most capacity, the rule before, is the lowest allowed one: the P2 at 5 000-6 000
+    rpm, where its no-load loss ate a light braking step's whole return.) Where no gear's
+    point is inside the machine's envelope, the gear of most capacity.
+    """
+    veh, gb, r = pt.vehicle, pt.gearbox, s.tyre_radius_m
     assert veh.p2_motor is not None
     gears = gb.gear_numbers
+    wheel_speed = s.wheel_speed_rad_per_s
     w_in = wheel_speed[:, np.newaxis] * gb.total_ratios[1:]
     w_p2 = veh.p2_ratio * w_in
     t_in = veh.p2_ratio * veh.p2_motor.max_gen_torque_n_m(w_p2)
     t_spin = gb.spin_loss_torque_n_m(w_in)
-    cap = -(t_in - t_spin) * gb.total_ratios[1:] / gb.efficiency_frac / r_m
-    cap = np.where(w_p2 <= veh.p2_motor.max_speed_rad_per_s, np.maximum(cap, 0.0), 0.0)
-    best = np.argmax(cap, axis=1)
-    return gears[best], cap[np.arange(cap.shape[0]), best]
+    cap = -(t_in - t_spin) * gb.total_ratios[1:] / gb.efficiency_frac / r
+    allowed = w_p2 <= veh.p2_motor.max_speed_rad_per_s
+    cap = np.where(allowed, np.maximum(cap, 0.0), 0.0)
+    force = np.minimum(wanted_n[:, np.newaxis], cap)
+    t_p2 = gb.input_torque_n_m(-force * r, wheel_speed[:, np.newaxis], gears) / veh.p2_ratio
+    power, inside = machine_power(veh.p2_motor, w_p2, t_p2)
+    score = np.where(allowed & inside, power, np.inf)
+    best = np.argmin(score, axis=1)
+    none = ~np.isfinite(score[np.arange(best.size), best])
+    best = np.where(none, np.argmax(cap, axis=1), best)
+    rows = np.arange(best.size)
+    return gears[best], force[rows, best]
 
 
 def _p2_regen(
@@ -137,10 +154,9 @@ def _regen_targets(pt: Powertrain, s: Steps) -> tuple[FloatArray, FloatArray, An
     )
     gear: Any = np.zeros(ww.shape, dtype=np.intp)
     if veh.p2_motor is not None:
-        gear, front_cap = _p2_capacity(pt, ww, r)
+        gear, front = _p2_regen_gear(pt, s, demand - rear)
     else:
-        front_cap = _axle_capacity_n(veh.front_axle, ww, r)
-    front = np.minimum(demand - rear, front_cap)
+        front = np.minimum(demand - rear, _axle_capacity_n(veh.front_axle, ww, r))
     front, rear = np.where(allowed, -front, 0.0), np.where(allowed, -rear, 0.0)
     if not np.any(allowed):
         gear = np.zeros(ww.shape, dtype=np.intp) if veh.p2_motor else gear
