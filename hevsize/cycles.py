@@ -562,9 +562,13 @@ def load_cycle(name_or_path: str | os.PathLike[str], *, dt_s: float | None = 1.0
         if key in shipped_cycle_names():
             return _moving(_load_shipped(key, dt_s), key, dt_s)
     path = Path(name_or_path)
-    if path.is_dir():
+    try:
+        is_dir, is_file = path.is_dir(), path.is_file()
+    except OSError as error:  # e.g. a name too long to look up
+        raise InputError(located(str(path), None, f"cannot read: {error.strerror}")) from None
+    if is_dir:
         raise InputError(located(str(path), None, "is a folder, not a cycle CSV file"))
-    if not path.is_file():
+    if not is_file:
         raise _unknown_cycle(name_or_path)
     return _moving(_with_step(_cycle_from_csv(path, str(path)), dt_s), str(path), dt_s)
 

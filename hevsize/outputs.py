@@ -17,7 +17,7 @@ import shutil
 import signal
 import tempfile
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
@@ -146,16 +146,36 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def check_output_dir(target: str | Path, *, force: bool = False) -> None:
+def check_output_dir(
+    target: str | Path, *, force: bool = False, inputs: Sequence[str | Path] = ()
+) -> None:
     """Raise `InputError` when `target` cannot be (re)placed as an output folder.
 
-    Checked before a long run starts, and again when the run writes.
+    Checked before a long run starts, and again when the run writes. `inputs` are the
+    files the run reads: a folder holding one of them is refused, even with `force`, as
+    the working folder is (the swap would delete them; a review's ``hevsize design
+    inputs/x.yaml -o inputs --force`` replaced the targets file by its report). A path
+    the system cannot even look up (a name too long, say) is bad input, not an internal
+    error.
     """
-    target = Path(target)
+    try:
+        _check_output_dir(Path(target), force, inputs)
+    except OSError as error:
+        why = error.strerror or str(error)
+        raise InputError(located(str(target), None, f"cannot use as a folder: {why}")) from None
+
+
+def _check_output_dir(target: Path, force: bool, inputs: Sequence[str | Path]) -> None:
+    """`check_output_dir` with the system's own errors left to it."""
     resolved, here = target.resolve(), Path.cwd().resolve()
     if resolved == here or resolved in here.parents:
         problem = "is the working folder or contains it; give the output a folder of its own"
         raise InputError(located(str(target), None, problem))
+    for name in inputs:
+        source = Path(name).resolve()
+        if resolved in source.parents:
+            problem = f"holds the input {name}; give the output a folder of its own"
+            raise InputError(located(str(target), None, problem))
     # Anything but a folder is refused, not only a regular file: a device, a FIFO, a socket
     # or a symbolic link to one of them would be moved aside and deleted by the swap (an
     # evaluate run with `-o /dev/null`, as root, replaced the null device by its folder).

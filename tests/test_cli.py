@@ -541,3 +541,20 @@ def test_a_plot_name_that_is_not_png_is_bad_input(tmp_path: Path) -> None:
     result = runner.invoke(app, ["maps", "show", "si95", "--plot", str(tmp_path / "x.pdf")])
     assert result.exit_code == 2 and "give a .png file name" in result.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_names_too_long_are_exit_2_naming_the_path(tmp_path: Path) -> None:
+    # Each was "internal error: OSError: [Errno 36] File name too long", exit 3 (review).
+    long = "x" * 300
+    vehicle = str(Path(__file__).resolve().parents[1] / "requirements_specs")
+    conventional = f"{vehicle}/vehicle_conventional_compact.yaml"
+    cases = [
+        ["evaluate", conventional, "-c", "udds", "-o", str(tmp_path / long)],
+        ["evaluate", conventional, "-c", f"{tmp_path}/{long}.csv"],
+        ["design", str(tmp_path / f"{long}.yaml")],
+    ]
+    for args in cases:
+        result = runner.invoke(app, args)
+        assert result.exit_code == 2, (args, result.output)
+        lines = result.output.strip().splitlines()
+        assert len(lines) == 1 and long[:50] in lines[0] and "internal" not in lines[0]

@@ -166,3 +166,23 @@ def test_orphan_removal_matches_its_own_name_only_and_skips_what_is_no_pid(
     with atomic_output_dir(tmp_path / "out[1]") as staging:
         (staging / "report.md").write_text("whole")
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([other.name, huge.name, "out[1]"])
+
+
+def test_a_folder_holding_an_input_is_never_an_output(tmp_path: Path) -> None:
+    # A review's `hevsize design inputs/x.yaml -o inputs --force` replaced the folder, and
+    # with it the targets file and everything beside it, by the report.
+    inputs = tmp_path / "inputs"
+    inputs.mkdir()
+    spec = inputs / "targets.yaml"
+    spec.write_text("x: 1\n", encoding="utf-8")
+    for target in (inputs, tmp_path):
+        with pytest.raises(InputError, match="holds the input"):
+            check_output_dir(target, force=True, inputs=[spec])
+    check_output_dir(tmp_path / "report", force=True, inputs=[spec])
+    assert spec.read_text(encoding="utf-8") == "x: 1\n"
+
+
+def test_a_name_too_long_to_look_up_is_bad_input(tmp_path: Path) -> None:
+    # `Path.is_file` raises ENAMETOOLONG on Python 3.11: it was an internal error, exit 3.
+    with pytest.raises(InputError, match="cannot use as a folder"):
+        check_output_dir(tmp_path / ("x" * 300), force=False)
