@@ -234,3 +234,26 @@ def test_designed_gearbox_takes_the_minimum_drive_speed_option() -> None:
     assert design.vehicle.gearbox.min_drive_speed_rad_per_s == floor
     assert first.vehicle is not None and first.vehicle.gearbox is not None
     assert first.vehicle.gearbox.min_drive_speed_rad_per_s is None  # GTR 15 default
+
+
+def test_ev_range_is_simulated_to_the_bottom_of_the_window() -> None:
+    """The shipped BEV compact (a 400 km class range) asked with an expected 50 km: the 5
+    UDDS repetitions that covers end with charge left, and the range must be the same as
+    when the run is long enough from the start (bit for bit: the same run). A linear
+    extrapolation in SOC from the short run overstates it, as the open-circuit voltage
+    falls with the SOC (the sized BEV's range was 453.3 km that way, 442.2 km simulated):
+    the range must fall short of the linear estimate from one UDDS by more than 0.5 %."""
+    from hevsize.api import load_vehicle
+    from hevsize.evaluator import evaluate
+    from hevsize.sizing.cycles import ev_range, shipped_cycle
+
+    root = Path(__file__).resolve().parents[1]
+    v = load_vehicle(root / "requirements_specs" / "vehicle_bev_compact.yaml")
+    short = ev_range(v, "udds", 50e3).range_m
+    assert short == ev_range(v, "udds", 1.2 * short).range_m
+    pack = v.battery
+    assert pack is not None
+    run = evaluate(v, shipped_cycle("udds"), initial_soc_frac=pack.soc_max_frac)
+    used = pack.soc_max_frac - float(run.steps["soc_frac"][-1])
+    linear = run.distance_m * (pack.soc_max_frac - pack.soc_min_frac) / used
+    assert short < linear * 0.995

@@ -35,6 +35,8 @@ from hevsize.vehicle import Architecture, Vehicle
 #: A strategy by name, or by its parameters (`hevsize.evaluator.strategies`).
 Strategy = str | StrategyParams
 _CACHE: dict[tuple[int, str, str, Strategy], CycleResult] = {}
+#: Runs of `ev_range`, each longer than the one before, before it extrapolates [-].
+_RANGE_RUNS = 3
 
 
 def energy_management(options: DesignOptions) -> Strategy:
@@ -102,8 +104,9 @@ class RangeRun:
     Attributes
     ----------
     range_m
-        Distance at which the SOC reaches the bottom of the window [m] (extrapolated at
-        the last repetition's rate when the repetitions end first).
+        Distance at which the SOC reaches the bottom of the window [m], simulated (the
+        cycle is repeated again, longer, when the repetitions end first; extrapolated at
+        the last run's rate only after `_RANGE_RUNS` runs).
     fuel_kg
         Fuel burned before that point [kg] (0 for a pure EV range).
     unmet_energy_j
@@ -136,29 +139,38 @@ def ev_range(
     if pack is None:
         return RangeRun(0.0, 0.0, 0.0)
     base = shipped_cycle(cycle)
-    repeats = max(1, math.ceil(1.15 * expected_m / base.distance_m))
-    result = evaluate(
-        vehicle,
-        base.repeat(repeats),
-        strategy=strategy,
-        initial_soc_frac=pack.soc_max_frac,
-        cs_soc_frac=_range_end_soc(vehicle),
-        charge_mode="charge_depleting",
-    )
-    soc = np.asarray(result.steps["soc_frac"], dtype=float)
-    speed = np.asarray(result.steps["speed_m_per_s"], dtype=float)
-    dt = np.asarray(result.steps["dt_s"], dtype=float)
-    distance = np.cumsum(speed * dt)
-    engine_on = np.asarray(result.steps["engine_on"], dtype=bool)
-    unmet = np.asarray(result.steps["deficit_power_w"], dtype=float) > 1.0
     cs_soc = _range_end_soc(vehicle)
-    below = np.flatnonzero((soc <= cs_soc + 1e-4) | engine_on | unmet)
-    fuel = np.cumsum(np.asarray(result.steps.get("fuel_rate_g_per_s", np.zeros_like(dt))) * dt)
-    if below.size:
-        i = int(below[0])
-        return RangeRun(float(distance[i]), float(fuel[i]) / 1e3, result.unmet.energy_j)
-    used = soc[0] - soc[-1]
-    extra = (soc[-1] - cs_soc) / used * distance[-1] if used > 0 else math.inf
+    repeats = max(1, math.ceil(1.15 * expected_m / base.distance_m))
+    for _ in range(_RANGE_RUNS):
+        result = evaluate(
+            vehicle,
+            base.repeat(repeats),
+            strategy=strategy,
+            initial_soc_frac=pack.soc_max_frac,
+            cs_soc_frac=cs_soc,
+            charge_mode="charge_depleting",
+        )
+        soc = np.asarray(result.steps["soc_frac"], dtype=float)
+        dt = np.asarray(result.steps["dt_s"], dtype=float)
+        distance = np.cumsum(np.asarray(result.steps["speed_m_per_s"], dtype=float) * dt)
+        engine_on = np.asarray(result.steps["engine_on"], dtype=bool)
+        unmet = np.asarray(result.steps["deficit_power_w"], dtype=float) > 1.0
+        below = np.flatnonzero((soc <= cs_soc + 1e-4) | engine_on | unmet)
+        rate = np.asarray(result.steps.get("fuel_rate_g_per_s", np.zeros_like(dt)))
+        fuel = np.cumsum(rate * dt)
+        if below.size:
+            i = int(below[0])
+            return RangeRun(float(distance[i]), float(fuel[i]) / 1e3, result.unmet.energy_j)
+        used = soc[0] - soc[-1]
+        if not used > 0:
+            return RangeRun(math.inf, float(fuel[-1]) / 1e3, result.unmet.energy_j)
+        # The repetitions ended first: run again, long enough by the estimate at this run's
+        # rate in SOC + 10 %, so that the range is simulated to its end. (It was that
+        # estimate: too long, as the open-circuit voltage falls with the SOC and each per
+        # cent of it holds less energy; the sized BEV's 453.3 km were 442.2 km simulated.)
+        estimate = distance[-1] * (soc[0] - cs_soc) / used
+        repeats = math.ceil(1.1 * estimate / base.distance_m) + 1
+    extra = (soc[-1] - cs_soc) / used * distance[-1]
     return RangeRun(float(distance[-1] + extra), float(fuel[-1]) / 1e3, result.unmet.energy_j)
 
 
