@@ -177,7 +177,7 @@ def test_roadload_bad_spec_is_exit_2_naming_file_and_field(tmp_path: Path) -> No
     )
     result = runner.invoke(app, ["roadload", str(path)])
     assert result.exit_code == 2
-    assert result.stderr.strip() == f"error: {path}: glider.mass_kg: must be greater than 0"
+    assert result.stderr.strip() == f"error: {path}: glider.mass_kg: must be at least 100"
 
 
 def test_bad_option_value_is_a_usage_error() -> None:

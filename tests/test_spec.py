@@ -4,6 +4,7 @@ import math
 from pathlib import Path
 
 import pytest
+import yaml
 
 from hevsize import spec, units
 from hevsize.errors import InputError
@@ -45,7 +46,7 @@ def test_good_file_converts_to_si(tmp_path: Path) -> None:
 
 def test_nonpositive_mass_names_file_field_and_bound(tmp_path: Path) -> None:
     path = _write(tmp_path, GOOD.replace("mass_kg: 1500", "mass_kg: -3"))
-    assert _problems(path) == (f"{path}: glider.mass_kg: must be greater than 0",)
+    assert _problems(path) == (f"{path}: glider.mass_kg: must be at least 100",)
 
 
 def test_misspelt_key_is_an_error_with_a_suggestion(tmp_path: Path) -> None:
@@ -211,3 +212,25 @@ def test_road_load_that_turns_negative_names_the_speed(
 def test_small_negative_linear_terms_of_a_fit_are_accepted(tmp_path: Path, road_load: str) -> None:
     glider = spec.load_glider_file(_write(tmp_path, COASTDOWN % road_load)).glider
     assert glider.to_glider().mass_kg == 1950
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("mass_kg", 1e-6, "glider.mass_kg: must be at least 100"),
+        ("tyre_radius_m", 1e-6, "glider.tyre_radius_m: must be at least 0.15"),
+    ],
+)
+def test_implausible_masses_and_tyres_are_bad_input(
+    tmp_path: Path, field: str, value: float, message: str
+) -> None:
+    # A review sized a 1e-6 kg car and one on 1e-6 m tyres (overall ratios of 1e-5), both
+    # reported as meeting their targets.
+    glider = {"mass_kg": 1200, "tyre_radius_m": 0.3, "cd": 0.3, "frontal_area_m2": 2.2}
+    glider["crr"] = 0.01
+    glider[field] = value
+    path = tmp_path / "g.yaml"
+    path.write_text(yaml.safe_dump({"name": "x", "glider": glider}), encoding="utf-8")
+    with pytest.raises(InputError) as error:
+        spec.load_glider_file(path)
+    assert str(error.value) == f"{path}: {message}"

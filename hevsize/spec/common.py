@@ -29,6 +29,16 @@ from hevsize.errors import InputError, located
 #: 60 t leaves room for the European Modular System combinations of 60 t that some member
 #: states allow nationally (96/53/EC, Art. 4(4)).
 MAX_VEHICLE_MASS_KG = 60_000.0
+#: Lightest test mass an input file may give [kg]: a plausibility bound, below every road
+#: vehicle with a powertrain this tool sizes (a light quadricycle, category L6e, may weigh
+#: up to 425 kg unladen: Regulation (EU) No 168/2013, Annex I). A mass of 1e-6 kg was
+#: sized and reported as met (review).
+MIN_VEHICLE_MASS_KG = 100.0
+#: Smallest and largest tyre rolling radius an input file may give [m]: plausibility
+#: bounds. The smallest passenger-car tyres (145/70 R10: 127 mm rim radius + 101.5 mm
+#: sidewall, ETRTO designation) roll at about 0.23 m, truck tyres (315/80 R22.5) at
+#: about 0.53 m. A radius of 1e-6 m was sized with overall ratios of 1e-5 (review).
+MIN_TYRE_RADIUS_M = 0.15
 
 
 class StrictModel(BaseModel):

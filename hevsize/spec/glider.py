@@ -12,7 +12,12 @@ from typing import Any, Self
 from pydantic import Field, model_validator
 
 from hevsize import coastdown, roadload, units
-from hevsize.spec.common import MAX_VEHICLE_MASS_KG, StrictModel
+from hevsize.spec.common import (
+    MAX_VEHICLE_MASS_KG,
+    MIN_TYRE_RADIUS_M,
+    MIN_VEHICLE_MASS_KG,
+    StrictModel,
+)
 
 #: Equivalent-mass factor of wheels and tyres when none is given [-] (Gillespie 1992, ch. 2:
 #: mass factor 1 + 0.04 + 0.0025 N^2, of which 0.04 is the wheels).
@@ -34,15 +39,19 @@ class GliderSpec(StrictModel):
     """
 
     mass_kg: float = Field(
-        gt=0, le=MAX_VEHICLE_MASS_KG, description="Test mass [kg] (curb mass plus test load)."
+        ge=MIN_VEHICLE_MASS_KG,
+        le=MAX_VEHICLE_MASS_KG,
+        description="Test mass [kg] (curb mass plus test load).",
     )
     gross_mass_kg: float | None = Field(
         default=None,
-        gt=0,
+        ge=MIN_VEHICLE_MASS_KG,
         le=MAX_VEHICLE_MASS_KG,
         description="Gross vehicle mass [kg] for grade checks.",
     )
-    tyre_radius_m: float = Field(gt=0, le=1.0, description="Tyre dynamic rolling radius [m].")
+    tyre_radius_m: float = Field(
+        ge=MIN_TYRE_RADIUS_M, le=1.0, description="Tyre dynamic rolling radius [m]."
+    )
 
     cd: float | None = Field(default=None, gt=0, lt=2, description="Drag coefficient [-].")
     frontal_area_m2: float | None = Field(default=None, gt=0, le=15, description="[m^2].")
