@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from itertools import pairwise
 from pathlib import Path
@@ -472,3 +473,22 @@ def test_p2_hybrid_report_and_peak_grade_energy_check() -> None:
     short = peak_grade(hybrid, 50 * KPH, 5.0, ForceConditions(0.55, loaded=True))
     assert short.grade_frac > long.grade_frac
     assert report.launch.crossing_time_s[SPEED_100_KPH_M_PER_S] == report.accel_0_100_kph_s
+
+
+def test_peak_grade_names_what_holds_it() -> None:
+    # The shipped P2 + P4 SUV for 5 s at 30 km/h: the tyres hold it (42 kW drawn, below the
+    # battery's limit): more friction gives a steeper grade. For 60 s the window's energy
+    # caps the assist. Anything not energy limited was called "power" (a review).
+    from hevsize import api
+
+    veh = api.load_vehicle(
+        Path(__file__).parents[1] / "requirements_specs" / "vehicle_p2_p4_hybrid_suv.yaml"
+    )
+    cond = ForceConditions(0.55, loaded=True)
+    short = peak_grade(veh, 30 * KPH, 5.0, cond)
+    assert short.binding == "traction" and not short.energy_limited
+    grippier = dataclasses.replace(
+        veh, traction=dataclasses.replace(veh.traction, tyre_road_friction=1.0)
+    )
+    assert peak_grade(grippier, 30 * KPH, 5.0, cond).grade_frac > short.grade_frac + 0.01
+    assert peak_grade(veh, 30 * KPH, 60.0, cond).binding == "window energy"

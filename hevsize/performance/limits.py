@@ -177,6 +177,12 @@ class PeakGrade:
         SOC at the end [-].
     energy_limited
         Whether the window energy, not the battery power, capped the assist.
+    binding
+        What held the grade: ``"window energy"``; ``"traction"`` (a tyre at its grip);
+        ``"battery power"`` (its discharge limit); else ``"torque"`` (the sources at
+        their torque). (Anything not energy limited was reported as power limited: the
+        P2 + P4 plug-in's 30 km/h grade, held by its front tyres with 100 of 312 kW
+        drawn, read "limited by power"; a review.)
     """
 
     grade_frac: float
@@ -186,6 +192,7 @@ class PeakGrade:
     energy_j: float
     soc_end_frac: float
     energy_limited: bool
+    binding: str = "torque"
 
 
 def peak_grade(
@@ -215,7 +222,8 @@ def peak_grade(
         cond = dataclasses.replace(conditions, battery_power_limit_w=cap_w)
     grade = max_grade_frac(vehicle, speed_m_per_s, cond)
     at_grade = dataclasses.replace(cond, grade_frac=0.0 if math.isnan(grade) else grade)
-    power = float(wheel_force(vehicle, speed_m_per_s, at_grade).electric_power_w)
+    force = wheel_force(vehicle, speed_m_per_s, at_grade)
+    power = float(force.electric_power_w)
     energy, soc_end, drawn_w = 0.0, soc, 0.0
     if battery is not None:
         # The battery's terminal power: the machines and the auxiliaries, less what a
@@ -225,6 +233,15 @@ def peak_grade(
         current, _ = battery.current_a(drawn_w, soc)
         energy = float(battery.voc_v(soc)) * float(current) * duration_s
         soc_end = soc_after_j(battery, soc, energy)
+    energy_limited = drawn_w >= cap_w * (1.0 - 1e-6)
+    if energy_limited:
+        binding = "window energy"
+    elif bool(np.any(force.traction_limited)):
+        binding = "traction"
+    elif bool(np.any(force.battery_limited)):
+        binding = "battery power"
+    else:
+        binding = "torque"
     return PeakGrade(
         grade_frac=grade,
         speed_m_per_s=speed_m_per_s,
@@ -232,7 +249,8 @@ def peak_grade(
         electric_power_w=power,
         energy_j=energy,
         soc_end_frac=soc_end,
-        energy_limited=drawn_w >= cap_w * (1.0 - 1e-6),
+        energy_limited=energy_limited,
+        binding=binding,
     )
 
 

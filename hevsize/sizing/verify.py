@@ -175,8 +175,9 @@ def _grade(vehicle: Vehicle, target: GradeTarget, sustained: bool) -> tuple[floa
         note = "continuous torque" if sustained else ""
         return max_grade_frac(vehicle, target.speed_m_per_s, cond), note
     result = peak_grade(vehicle, target.speed_m_per_s, target.duration_s, cond)
-    limit = "window energy" if result.energy_limited else "power"
-    return result.grade_frac, f"battery assist for {target.duration_s:g} s, limited by {limit}"
+    return result.grade_frac, (
+        f"battery assist for {target.duration_s:g} s, limited by {result.binding}"
+    )
 
 
 def check_grade_sustained(design: Design, targets: DesignTargets) -> tuple[float, str]:
