@@ -239,21 +239,60 @@ def test_designed_gearbox_takes_the_minimum_drive_speed_option() -> None:
 def test_ev_range_is_simulated_to_the_bottom_of_the_window() -> None:
     """The shipped BEV compact (a 400 km class range) asked with an expected 50 km: the 5
     UDDS repetitions that covers end with charge left, and the range must be the same as
-    when the run is long enough from the start (bit for bit: the same run). A linear
+    when the run is long enough from the start (to 1e-12: the rest is run on from the SOC
+    the repetitions left, one floating-point sum apart). A linear
     extrapolation in SOC from the short run overstates it, as the open-circuit voltage
     falls with the SOC (the sized BEV's range was 453.3 km that way, 442.2 km simulated):
     the range must fall short of the linear estimate from one UDDS by more than 0.5 %."""
     from hevsize.api import load_vehicle
     from hevsize.evaluator import evaluate
-    from hevsize.sizing.cycles import ev_range, shipped_cycle
+    from hevsize.sizing.cycles import estimated_ranges, ev_range, shipped_cycle
 
     root = Path(__file__).resolve().parents[1]
     v = load_vehicle(root / "requirements_specs" / "vehicle_bev_compact.yaml")
     short = ev_range(v, "udds", 50e3).range_m
-    assert short == ev_range(v, "udds", 1.2 * short).range_m
+    # One trace long enough from the start (1.15 x the expected covers 1.02 x the range).
+    assert short == pytest.approx(ev_range(v, "udds", short / 1.15 * 1.02).range_m, rel=1e-12)
     pack = v.battery
     assert pack is not None
     run = evaluate(v, shipped_cycle("udds"), initial_soc_frac=pack.soc_max_frac)
     used = pack.soc_max_frac - float(run.steps["soc_frac"][-1])
     linear = run.distance_m * (pack.soc_max_frac - pack.soc_min_frac) / used
     assert short < linear * 0.995
+    # The refinement's estimate (`estimated_ranges`): that of the 5 repetitions, too long.
+    with estimated_ranges():
+        assert ev_range(v, "udds", 50e3).range_m > short * 1.005
+
+
+def test_a_plug_in_pack_is_sized_for_the_window_its_range_draws() -> None:
+    """A plug-in's EV range ends at its CS SOC, 10 % of the window above the bottom
+    (`Vehicle.cs_soc_frac`), so the analytic pack must hold the range's energy in 0.9 of
+    its window. The shipped P2 + P4 plug-in's analytic design verified 46.46 km against the
+    51.0 km the trace predicted (-8.9 %, 0.9 of it the window; a review). Now the verified
+    range is at least the prediction less 3 % (the evaluator's consumption is carried to
+    the closed mass by the wheel-energy ratio; whole strings round the pack up)."""
+    from hevsize.sizing.components import range_window_frac
+
+    path = Path(__file__).parents[1] / "requirements_specs" / "targets_p2_p4_phev_suv.yaml"
+    targets = load_targets_file(path).to_design_targets()
+    assert range_window_frac(targets) == pytest.approx(0.9, rel=1e-15)
+    result = size(targets, refine=False)
+    entry = next(e for e in result.trace if e.name == "EV-range usable energy")
+    assert entry.verified >= 0.97 * entry.predicted
+    reach = next(i.value for i in entry.inputs if i.name == "share of the window the range draws")
+    assert reach == pytest.approx(0.9, rel=1e-15)
+
+
+def test_tyres_that_cannot_overcome_rolling_resistance_are_a_traction_verdict() -> None:
+    """Front tyres at mu 0.013 on the P2 sedan (crr 0.008; with the weight on the front
+    axle their grip is below the rolling resistance): no launch at all. The sizing divided
+    the acceleration power by the infinite minimum time and reported "no component fits
+    at 1286.1 kg" (a review); it is the acceleration target's traction limit."""
+    path = Path(__file__).parents[1] / "requirements_specs" / "targets_p2_hybrid_sedan.yaml"
+    targets = load_targets_file(path).to_design_targets()
+    slippery = dataclasses.replace(
+        targets, traction=dataclasses.replace(targets.traction, tyre_road_friction=0.013)
+    )
+    result = size(slippery, refine=False)
+    assert result.verdict == "infeasible" and result.binding_constraint == "traction"
+    assert "does not overcome the rolling resistance" in result.message

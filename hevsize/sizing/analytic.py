@@ -22,6 +22,7 @@ from hevsize.sizing.components import (
     ComponentSizes,
     build_engine,
     glider_at,
+    range_window_frac,
     soc_window,
 )
 from hevsize.sizing.rules import (
@@ -85,17 +86,27 @@ class _Sizer:
             g, self.t.traction, driven, target.final_speed_m_per_s, target.time_s
         )
         if not check.feasible:
+            reachable = math.isfinite(check.min_time_s)
             self.infeasible.append(
                 Infeasibility(
                     "traction",
                     "acceleration",
                     f"{target.label} in {target.time_s:g} s needs more grip than the "
                     f"{DRIVEN_TYRES[driven]} have (mu {self.t.traction.tyre_road_friction:g}, "
-                    f"weight transfer): the minimum time is {check.min_time_s:.2f} s",
+                    "weight transfer): "
+                    + (
+                        f"the minimum time is {check.min_time_s:.2f} s"
+                        if reachable
+                        else "their grip does not overcome the rolling resistance"
+                    ),
                     check.min_time_s,
                     "s",
                 )
             )
+            if not reachable:
+                # No launch at all: nothing to size the power on (it divided by the
+                # infinite time: "no component fits at 1286.1 kg", a review found).
+                return
         time = max(design_value(self.t, "acceleration", target.time_s), check.min_time_s)
         rolling = float(rolling_force_n(g.mass_kg, g.crr, 0.0, 1.0))
         traction = float(
@@ -647,15 +658,19 @@ class _Sizer:
         if target is not None and math.isfinite(self.figures.ev_energy_j_per_m):
             distance = design_value(self.t, "ev_range", target.range_m)
             per_m = self.ev_energy_j_per_m()
+            reach = range_window_frac(self.t)
             needs["EV-range usable energy"] = self.trace.add(
                 "EV-range usable energy",
-                "E_usable = d e_EV(m)  (e_EV from the evaluator, scaled by wheel energy)",
-                "hevsize.sizing.formulas.battery_usable_energy_j; hevsize.evaluator.evaluate",
+                "E_usable = d e_EV(m) / f_range  (e_EV from the evaluator, scaled by wheel "
+                "energy; f_range the share of the window the range draws)",
+                "hevsize.sizing.formulas.battery_usable_energy_j; hevsize.evaluator.evaluate; "
+                "hevsize.sizing.components.range_window_frac",
                 [
                     ("range", distance, DISTANCE_UNIT),
                     (f"EV consumption on {target.cycle}", per_m, "J/m"),
+                    ("share of the window the range draws", reach, FRACTION_UNIT),
                 ],
-                float(fm.battery_usable_energy_j(distance, per_m)),
+                float(fm.battery_usable_energy_j(distance, per_m)) / reach,
                 "J",
                 target="ev_range",
                 predicted=distance,

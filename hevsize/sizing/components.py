@@ -31,7 +31,7 @@ from hevsize.components.transmission import Gearbox, Reduction
 from hevsize.roadload import Glider
 from hevsize.sizing.storage import parallel_strings_for_power
 from hevsize.sizing.targets import DesignTargets
-from hevsize.vehicle import Architecture, ElectricAxle, Vehicle
+from hevsize.vehicle import PLUGIN_CS_HEADROOM_FRAC, Architecture, ElectricAxle, Vehicle
 
 #: Name of the generic machine choice (`MotorMap.from_envelope`).
 GENERIC_MACHINE = "generic"
@@ -127,6 +127,22 @@ def soc_window(targets: DesignTargets) -> tuple[float, float]:
         (0.10 if grid else 0.30) if low is None else low,
         (0.95 if grid else 0.80) if high is None else high,
     )
+
+
+def range_window_frac(targets: DesignTargets) -> float:
+    """Share of the usable SOC window an electric range draws [-].
+
+    The range ends where the evaluator's EV-range run ends (`hevsize.sizing.cycles`):
+    at the bottom of a BEV's window (all of it), at a plug-in's charge-sustaining SOC
+    (`hevsize.vehicle.PLUGIN_CS_HEADROOM_FRAC` of the window above its bottom,
+    `Vehicle.cs_soc_frac`: 0.9 of it), at the middle of a charge-sustaining hybrid's
+    (half). The pack is sized on the whole window, so a range's energy need is divided
+    by this share (a review found the plug-in packs 10 % short of the range they were
+    sized for: 46.5 km verified where 51.0 km were predicted).
+    """
+    if targets.architecture is Architecture.bev:
+        return 1.0
+    return 1.0 - PLUGIN_CS_HEADROOM_FRAC if targets.plug_in else 0.5
 
 
 def design_pack(targets: DesignTargets, sizes: ComponentSizes) -> BatteryPack | None:

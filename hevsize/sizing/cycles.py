@@ -13,6 +13,9 @@ cycle and mode, a repeated cycle for the range) and cached per vehicle object.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 from functools import cache
 
@@ -35,8 +38,30 @@ from hevsize.vehicle import Architecture, Vehicle
 #: A strategy by name, or by its parameters (`hevsize.evaluator.strategies`).
 Strategy = str | StrategyParams
 _CACHE: dict[tuple[int, str, str, Strategy], CycleResult] = {}
-#: Runs of `ev_range`, each longer than the one before, before it extrapolates [-].
-_RANGE_RUNS = 3
+#: Runs of `ev_range`, each going on from the SOC the one before left, before it
+#: extrapolates [-].
+_RANGE_RUNS = 8
+#: Whether `ev_range` runs a range that outlasts its first trace on to its end (see
+#: `estimated_ranges`).
+_SIMULATED_TO_END: ContextVar[bool] = ContextVar("simulated_to_end", default=True)
+
+
+@contextmanager
+def estimated_ranges() -> Iterator[None]:
+    """Within the block, `ev_range` extrapolates a range that outlasts its first trace
+    (linear in SOC, a few per cent long) instead of running it on to its end.
+
+    For the refinement's many evaluations: the first trace covers 1.15 times the target,
+    so a range that outlasts it meets its target by more than 15 %, which a few per cent
+    cannot change, and running on to the end, where the battery's limits bind, costs
+    ~0.3 s a call against 0.04 s (the sized BEV: 17 s against 2 s for its 40 checks).
+    The figures a design reports are verified outside it.
+    """
+    token = _SIMULATED_TO_END.set(False)
+    try:
+        yield
+    finally:
+        _SIMULATED_TO_END.reset(token)
 
 
 def energy_management(options: DesignOptions) -> Strategy:
@@ -104,9 +129,9 @@ class RangeRun:
     Attributes
     ----------
     range_m
-        Distance at which the SOC reaches the bottom of the window [m], simulated (the
-        cycle is repeated again, longer, when the repetitions end first; extrapolated at
-        the last run's rate only after `_RANGE_RUNS` runs).
+        Distance at which the SOC reaches the bottom of the window [m], simulated (when
+        the repetitions end first, more are run on from the SOC they left; extrapolated
+        at the last run's rate only after `_RANGE_RUNS` runs).
     fuel_kg
         Fuel burned before that point [kg] (0 for a pure EV range).
     unmet_energy_j
@@ -140,13 +165,14 @@ def ev_range(
         return RangeRun(0.0, 0.0, 0.0)
     base = shipped_cycle(cycle)
     cs_soc = _range_end_soc(vehicle)
-    repeats = max(1, math.ceil(1.15 * expected_m / base.distance_m))
+    trace = base.repeat(max(1, math.ceil(1.15 * expected_m / base.distance_m)))
+    soc0, done_m, fuel_kg, unmet_j, rest_m = pack.soc_max_frac, 0.0, 0.0, 0.0, 0.0
     for _ in range(_RANGE_RUNS):
         result = evaluate(
             vehicle,
-            base.repeat(repeats),
+            trace,
             strategy=strategy,
-            initial_soc_frac=pack.soc_max_frac,
+            initial_soc_frac=soc0,
             cs_soc_frac=cs_soc,
             charge_mode="charge_depleting",
         )
@@ -157,21 +183,41 @@ def ev_range(
         unmet = np.asarray(result.steps["deficit_power_w"], dtype=float) > 1.0
         below = np.flatnonzero((soc <= cs_soc + 1e-4) | engine_on | unmet)
         rate = np.asarray(result.steps.get("fuel_rate_g_per_s", np.zeros_like(dt)))
-        fuel = np.cumsum(rate * dt)
+        fuel = np.cumsum(rate * dt) / 1e3
+        unmet_j += result.unmet.energy_j
         if below.size:
             i = int(below[0])
-            return RangeRun(float(distance[i]), float(fuel[i]) / 1e3, result.unmet.energy_j)
-        used = soc[0] - soc[-1]
+            return RangeRun(done_m + float(distance[i]), fuel_kg + float(fuel[i]), unmet_j)
+        used = soc0 - soc[-1]
         if not used > 0:
-            return RangeRun(math.inf, float(fuel[-1]) / 1e3, result.unmet.energy_j)
-        # The repetitions ended first: run again, long enough by the estimate at this run's
-        # rate in SOC + 10 %, so that the range is simulated to its end. (It was that
-        # estimate: too long, as the open-circuit voltage falls with the SOC and each per
-        # cent of it holds less energy; the sized BEV's 453.3 km were 442.2 km simulated.)
-        estimate = distance[-1] * (soc[0] - cs_soc) / used
-        repeats = math.ceil(1.1 * estimate / base.distance_m) + 1
-    extra = (soc[-1] - cs_soc) / used * distance[-1]
-    return RangeRun(float(distance[-1] + extra), float(fuel[-1]) / 1e3, result.unmet.energy_j)
+            return RangeRun(math.inf, fuel_kg + float(fuel[-1]), unmet_j)
+        # The trace ended first: the rest is run on from the SOC it left, so that the range
+        # is simulated to its end. (It was extrapolated linearly in SOC, too far: the
+        # open-circuit voltage falls with the SOC and each per cent of it holds less
+        # energy; the sized BEV's 453.3 km were 442.2 km simulated, a review found.) The
+        # linear estimate of the rest is long, so whole cycles run on to 97 % of it, and
+        # the last piece to 102 %: little of it is driven past the end, where the
+        # evaluator's bottom-of-window fixed point is slow.
+        rest_m = float(distance[-1]) * (float(soc[-1]) - cs_soc) / used
+        done_m, fuel_kg, soc0 = done_m + float(distance[-1]), fuel_kg + float(fuel[-1]), soc[-1]
+        if not _SIMULATED_TO_END.get():
+            break
+        if rest_m > 1.5 * base.distance_m:
+            trace = base.repeat(max(1, math.floor(0.97 * rest_m / base.distance_m)))
+        else:
+            trace = _first_metres(base, 1.02 * rest_m)
+    return RangeRun(done_m + rest_m, fuel_kg, unmet_j)
+
+
+def _first_metres(base: Cycle, length_m: float) -> Cycle:
+    """The first `length_m` [m] of `base` repeated (trapezoid distance, as
+    `Cycle.distance_m`), ended at the sample where it is reached."""
+    trace = base.repeat(max(1, math.ceil(length_m / base.distance_m)))
+    steps = np.diff(trace.time_s) * 0.5 * (trace.speed_m_per_s[1:] + trace.speed_m_per_s[:-1])
+    reached = np.flatnonzero(np.cumsum(steps) >= length_m)
+    if not reached.size or reached[0] + 1 >= trace.time_s.size - 1:
+        return trace
+    return trace.window(float(trace.time_s[0]), float(trace.time_s[reached[0] + 1]))
 
 
 def _cycles_of(name: str) -> tuple[tuple[str, float], ...]:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 
 
@@ -108,9 +108,13 @@ def close_mass(
     history: list[float] = []
     mass, step_prev, gain, spiral_count = glider_mass_kg, math.nan, math.nan, 0
     for iteration in range(1, max_iter + 1):
-        components = _component_mass(component_mass_fn, mass)
+        components, why = _component_mass(component_mass_fn, mass)
         if not math.isfinite(components):
-            return _closure(MassVerdict.component_infeasible, mass, components, history, gain)
+            closure = _closure(MassVerdict.component_infeasible, mass, components, history, gain)
+            # The reason, not only the verdict (a review: "no component fits at 1286.1 kg"
+            # for front tyres with less grip than rolling resistance).
+            message = f"{closure.message}: {why}" if why else closure.message
+            return replace(closure, message=message)
         new_mass = glider_mass_kg + components
         history.append(new_mass)
         step = new_mass - mass
@@ -125,11 +129,12 @@ def close_mass(
     return _closure(MassVerdict.not_converged, mass, components, history, gain)
 
 
-def _component_mass(fn: Callable[[float], float], mass_kg: float) -> float:
+def _component_mass(fn: Callable[[float], float], mass_kg: float) -> tuple[float, str]:
+    """The component mass at `mass_kg` [kg], or NaN and why no component fits."""
     try:
-        return float(fn(mass_kg))
-    except (ValueError, ArithmeticError):
-        return math.nan
+        return float(fn(mass_kg)), ""
+    except (ValueError, ArithmeticError) as error:
+        return math.nan, str(error)
 
 
 def _closure(

@@ -287,7 +287,10 @@ def size(targets: DesignTargets, *, refine: bool = True) -> SizingResult:
     steps: tuple[RefinementStep, ...] = ()
     checks = analytic_checks
     if refine and not infeasible:
-        design, steps = _refined(targets, design)
+        # Ranges that outlast 1.15 x their target are estimated while refining (they meet
+        # it whatever the estimate's few per cent); the checks reported are simulated.
+        with cy.estimated_ranges():
+            design, steps = _refined(targets, design)
         checks = verify(design, targets)
     return _result(targets, state, design, checks, analytic_checks, infeasible, steps)
 
