@@ -81,7 +81,11 @@ def test_acceleration_beyond_traction_is_infeasible_with_minimum_time() -> None:
     )
     result = size(targets)
     assert result.verdict == "infeasible" and result.binding_constraint == "traction"
-    (row,) = [i for i in result.infeasibilities if i.target == "acceleration"]
+    (row,) = [
+        i
+        for i in result.infeasibilities
+        if (i.target, i.constraint) == ("acceleration", "traction")
+    ]
     # rear drive, mu 0.9: a_max below mu g = 8.8 m/s², so t_min > 27.78 / 8.83 = 3.1 s
     assert row.limit > 3.1 and "minimum time" in result.message
 
@@ -91,6 +95,10 @@ def test_range_no_battery_reaches_is_a_mass_spiral() -> None:
     result = size(targets)
     assert result.verdict == "infeasible" and result.binding_constraint == "mass_spiral"
     assert result.vehicle is None and "mass spiral" in result.message
+    # The target it comes from: without the EV range the mass closes (a spiral named no
+    # target before, a review found).
+    (spiral,) = [i for i in result.infeasibilities if i.constraint == "mass_spiral"]
+    assert spiral.target == "ev_range" and "it closes without ev_range" in result.message
 
 
 def test_battery_that_cannot_fit() -> None:

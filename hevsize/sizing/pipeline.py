@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
+from typing import Any
 
 from hevsize.components.masses import EPA_LOADED_VEHICLE_ALLOWANCE_KG
 from hevsize.errors import InputError
@@ -166,6 +167,40 @@ def _closure(targets: DesignTargets, figures: ConsumptionFigures) -> MassClosure
     return close_mass(targets.glider.mass_kg + EPA_LOADED_VEHICLE_ALLOWANCE_KG, component_mass_kg)
 
 
+#: The `DesignTargets` field of each target name (`DesignTargets.given`).
+_TARGET_FIELDS = {
+    "acceleration": "acceleration",
+    "passing": "passing",
+    "top_speed": "top_speed_m_per_s",
+    "ev_top_speed": "ev_top_speed_m_per_s",
+    "grade_sustained": "grade_sustained",
+    "grade_peak": "grade_peak",
+    "start_grade": "start_grade_frac",
+    "ev_range": "ev_range",
+    "total_range": "total_range",
+    "fuel_budget": "fuel_budget",
+    "energy_budget": "energy_budget",
+}
+
+
+def spiral_drivers(targets: DesignTargets) -> tuple[str, ...]:
+    """The targets without any one of which the mass closes (with the first-round
+    consumption figures): the ones a mass spiral comes from. (A spiral named no target:
+    "mass spiral: 15941 kg" for a 3000 km EV range, a review found.)"""
+    figures = _initial_figures(targets)
+    drivers = []
+    for name in targets.given():
+        unset: dict[str, Any] = {_TARGET_FIELDS[name]: None}
+        others = replace(targets, **unset)
+        try:
+            closed = _closure(others, figures).converged
+        except (ValueError, ArithmeticError):
+            continue
+        if closed:
+            drivers.append(name)
+    return tuple(drivers)
+
+
 @dataclass
 class _Analytic:
     closure: MassClosure
@@ -277,7 +312,11 @@ def size(targets: DesignTargets, *, refine: bool = True) -> SizingResult:
             MassVerdict.mass_spiral: "mass_spiral",
             MassVerdict.not_converged: "mass_not_converged",
         }.get(closure.verdict, "component_infeasible")
-        spiral = Infeasibility(constraint, "", closure.message, closure.mass_kg, "kg")
+        drivers = spiral_drivers(targets) if constraint == "mass_spiral" else ()
+        message = closure.message
+        if drivers:
+            message += f"; it closes without {' or '.join(drivers)}"
+        spiral = Infeasibility(constraint, ", ".join(drivers), message, closure.mass_kg, "kg")
         return _no_design(
             targets, closure, state.trace, [*_traction_at_glider_mass(targets), spiral]
         )
