@@ -492,3 +492,24 @@ def test_peak_grade_names_what_holds_it() -> None:
     )
     assert peak_grade(grippier, 30 * KPH, 5.0, cond).grade_frac > short.grade_frac + 0.01
     assert peak_grade(veh, 30 * KPH, 60.0, cond).binding == "window energy"
+
+
+def test_runs_to_different_final_speeds_agree_where_they_overlap() -> None:
+    # The report's 0-100 km/h (a run to 120 km/h) and the target check's (a run to 100
+    # km/h) were 1.2e-4 apart, each run tabulating its forces on 1201 points over its own
+    # range (a review). On one fixed spacing they share their nodes: the same time.
+    from hevsize import api
+    from hevsize.performance.acceleration import accelerate
+
+    veh = api.load_vehicle(
+        Path(__file__).parents[1] / "requirements_specs" / "vehicle_p2_p4_hybrid_suv.yaml"
+    )
+    cond = ForceConditions(0.55)
+    times = [
+        accelerate(veh, cond, final_speed_m_per_s=end, targets_m_per_s=[100 * KPH])
+        for end in (100 * KPH, 120 * KPH, 150 * KPH)
+    ]
+    first = times[0].crossing_time_s[100 * KPH]
+    assert 7.0 < first < 9.0
+    for run in times[1:]:
+        assert run.crossing_time_s[100 * KPH] == pytest.approx(first, rel=1e-12)

@@ -23,8 +23,12 @@ from hevsize.performance.forces import ForceConditions, GearTable, gear_table
 from hevsize.roadload import FloatArray
 from hevsize.vehicle import Vehicle
 
-#: Points of the speed grid on which the forces are tabulated for one run.
-GRID_POINTS: int = 1201
+#: Spacing of the speed grid on which the forces are tabulated [m/s]: 0.1 km/h, from 0
+#: to 1 m/s past the run's final speed. A fixed spacing, so that runs to different final
+#: speeds share their nodes and agree where they overlap (1201 points over each run's own
+#: range gave the 0-100 km/h time of a run to 120 km/h 1.2e-4 away from that of a run to
+#: 100 km/h: the report's two tables disagreed, a review found).
+GRID_STEP_M_PER_S: float = 0.1 / 3.6
 #: Acceleration below which the vehicle counts as stalled (top speed reached) [m/s²].
 STALL_ACCEL_M_PER_S2: float = 1e-3
 _MAX_STEP_S: float = 0.05
@@ -158,7 +162,8 @@ def accelerate(
     """
     if shift_time_s is None:
         shift_time_s = vehicle.gearbox.shift_time_s if vehicle.gearbox is not None else 0.0
-    grid = np.linspace(0.0, final_speed_m_per_s + 1.0, GRID_POINTS)
+    nodes = math.ceil((final_speed_m_per_s + 1.0) / GRID_STEP_M_PER_S)
+    grid = np.arange(nodes + 1, dtype=np.float64) * GRID_STEP_M_PER_S
     table = gear_table(vehicle, grid, conditions)
     shifting = gear_table(vehicle, grid, dataclasses.replace(conditions, engine_path=False))
     accel, accel_shift = table.accel_m_per_s2, shifting.accel_m_per_s2[:, 0]
