@@ -141,7 +141,7 @@ def test_p2_regenerates_in_the_gear_that_returns_the_most_power() -> None:
     with the analytic machine (ratio 1, so the P2 turns at i * 50 rad/s with torque
     -85.5 / i N m), the electrical power ``w T + P_loss`` in gears 1-4 (i = 14, 8, 5.2, 4)
     is -3 450.2, -3 845.7, -3 963.7 and -3 992.4 W: top gear returns the most. The gear of
-    most capacity, the rule before, was second (3 509 N, as in first: the machine is at
+    most capacity, the rule before, was second (3 511 N, first 3 509 N: the machine is at
     its constant power in both; 2 339 N in top), where the losses at 400 rad/s take 429 W
     against 283 W in top."""
     box = Gearbox(gear_ratios=(3.5, 2.0, 1.3, 1.0), final_drive_ratio=4.0, efficiency_frac=0.95)

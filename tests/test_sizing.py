@@ -261,6 +261,9 @@ def test_ev_range_is_simulated_to_the_bottom_of_the_window() -> None:
     short = ev_range(v, "udds", 50e3).range_m
     # One trace long enough from the start (1.15 x the expected covers 1.02 x the range).
     assert short == pytest.approx(ev_range(v, "udds", short / 1.15 * 1.02).range_m, rel=1e-12)
+    # No unmet demand within the range (it ends at the first step with any): the trace's
+    # drive past the end is not counted (it made 82-5506 Wh of one range, a review found).
+    assert ev_range(v, "udds", 50e3).unmet_energy_j == 0.0
     pack = v.battery
     assert pack is not None
     run = evaluate(v, shipped_cycle("udds"), initial_soc_frac=pack.soc_max_frac)

@@ -734,7 +734,8 @@ class _Sizer:
         distance = design_value(self.t, "total_range", target.range_m)
         ev = 0.0
         if self.t.plug_in and math.isfinite(self.figures.ev_energy_j_per_m):
-            ev = usable_energy_j / self.ev_energy_j_per_m()
+            # The EV range draws only the window above the CS SOC (`range_window_frac`).
+            ev = range_window_frac(self.t) * usable_energy_j / self.ev_energy_j_per_m()
         per_m = self.figures.cs_fuel_m3_per_m * self._wheel_ratio(
             target.cycle, self.figures.cs_wheel_j_per_m
         )

@@ -184,11 +184,16 @@ def ev_range(
         below = np.flatnonzero((soc <= cs_soc + 1e-4) | engine_on | unmet)
         rate = np.asarray(result.steps.get("fuel_rate_g_per_s", np.zeros_like(dt)))
         fuel = np.cumsum(rate * dt) / 1e3
-        unmet_j += result.unmet.energy_j
+        # Unmet demand within the range, not beyond its end, where the trace drives on (the
+        # note then reported how far the last trace overshot: 82-5506 Wh for one range).
+        deficit = np.asarray(result.steps["deficit_power_w"], dtype=float)
+        short = np.cumsum(np.maximum(deficit, 0.0) * dt)
         if below.size:
             i = int(below[0])
-            return RangeRun(done_m + float(distance[i]), fuel_kg + float(fuel[i]), unmet_j)
-        used = soc0 - soc[-1]
+            before = float(short[i - 1]) if i > 0 else 0.0  # (the step that ends it not counted)
+            return RangeRun(done_m + float(distance[i]), fuel_kg + float(fuel[i]), unmet_j + before)
+        unmet_j += float(short[-1])
+        used = soc0 - result.soc_final_frac
         if not used > 0:
             return RangeRun(math.inf, fuel_kg + float(fuel[-1]), unmet_j)
         # The trace ended first: the rest is run on from the SOC it left, so that the range
@@ -198,8 +203,10 @@ def ev_range(
         # linear estimate of the rest is long, so whole cycles run on to 97 % of it, and
         # the last piece to 102 %: little of it is driven past the end, where the
         # evaluator's bottom-of-window fixed point is slow.
-        rest_m = float(distance[-1]) * (float(soc[-1]) - cs_soc) / used
-        done_m, fuel_kg, soc0 = done_m + float(distance[-1]), fuel_kg + float(fuel[-1]), soc[-1]
+        # (The SOC after the last step, not at its start: a continuation starts there.)
+        soc0 = result.soc_final_frac
+        rest_m = float(distance[-1]) * (soc0 - cs_soc) / used
+        done_m, fuel_kg = done_m + float(distance[-1]), fuel_kg + float(fuel[-1])
         if not _SIMULATED_TO_END.get():
             break
         if rest_m > 1.5 * base.distance_m:
@@ -282,7 +289,11 @@ def _one_cycle(vehicle: Vehicle, cycle: str, strategy: Strategy) -> Consumption:
         return Consumption(fuel_cs, energy_cs, 0.0, cs.unmet.energy_j)
     cd = _run(vehicle, cycle, "ev", strategy)
     fuel_cd, energy_cd = _figures(vehicle, cd, grid=True)
-    cd_range = vehicle.battery.usable_energy_j / max(cd.battery_dc_energy_j / cd.distance_m, 1e-9)
+    # The CD range draws the window down to the CS SOC (`_range_end_soc`), not all of it.
+    pack = vehicle.battery
+    reach = (pack.soc_max_frac - _range_end_soc(vehicle)) / (pack.soc_max_frac - pack.soc_min_frac)
+    per_m = max(cd.battery_dc_energy_j / cd.distance_m, 1e-9)
+    cd_range = reach * pack.usable_energy_j / per_m
     uf = float(utility_factor_frac(cd_range, cycle_uf_curve(cycle)))
     return Consumption(
         uf * fuel_cd + (1.0 - uf) * fuel_cs,

@@ -4,7 +4,7 @@ Every model forbids unknown keys, so a misspelt field is an error rather than a 
 ignored default. Errors come out as `hevsize.errors.InputError` with one line per problem,
 each naming the file, the dotted field path and the problem::
 
-    car.yaml: glider.mass_kg: must be greater than 0
+    car.yaml: glider.mass_kg: must be at least 100
 """
 
 from __future__ import annotations
@@ -34,10 +34,11 @@ MAX_VEHICLE_MASS_KG = 60_000.0
 #: up to 425 kg unladen: Regulation (EU) No 168/2013, Annex I). A mass of 1e-6 kg was
 #: sized and reported as met (review).
 MIN_VEHICLE_MASS_KG = 100.0
-#: Smallest and largest tyre rolling radius an input file may give [m]: plausibility
-#: bounds. The smallest passenger-car tyres (145/70 R10: 127 mm rim radius + 101.5 mm
-#: sidewall, ETRTO designation) roll at about 0.23 m, truck tyres (315/80 R22.5) at
-#: about 0.53 m. A radius of 1e-6 m was sized with overall ratios of 1e-5 (review).
+#: Smallest tyre rolling radius an input file may give [m]: a plausibility bound. The
+#: smallest passenger-car tyres (145/70 R10: 127 mm rim radius + 101.5 mm sidewall, ETRTO
+#: designation) roll at about 0.23 m (truck tyres, 315/80 R22.5, at about 0.53 m; the
+#: glider's field allows up to 1 m). A radius of 1e-6 m was sized with overall ratios of
+#: 1e-5 (review).
 MIN_TYRE_RADIUS_M = 0.15
 
 
