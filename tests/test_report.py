@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -344,3 +345,34 @@ def test_performance_rows_that_draw_on_the_battery_say_so(outcome: DesignOutcome
     for quantity in ("sustained grade, continuous", "peak grade", "top speed on grade"):
         assert "battery" in rows[quantity], quantity
     assert "battery" not in rows["sustained grade, engine"]
+
+
+def test_a_plug_ins_component_table_gives_the_energy_its_range_draws() -> None:
+    """The shipped P2 + P4 plug-in: its CS SOC is 10 % of the window above the bottom, and
+    the energy above it is the open-circuit energy from there to the top,
+    N_cells Q ∫ Voc dSOC; by hand with the cell's own table it is less than the usable
+    energy in the ratio of the windows (about 0.9: Voc falls towards the bottom, so a little
+    more than 0.9). A charge-sustaining hybrid has no such rows."""
+    from hevsize.api import load_vehicle
+    from hevsize.components.battery import AH_TO_C
+    from hevsize.report.tables import components_table
+
+    root = Path(__file__).resolve().parents[1] / "requirements_specs"
+    phev = load_vehicle(root / "vehicle_p2_p4_phev_suv.yaml")
+    pack = phev.battery
+    assert pack is not None and phev.cs_soc_frac is not None
+    rows = components_table(phev, 0.5).set_index("quantity")["value"]
+    low, high = pack.soc_min_frac, pack.soc_max_frac
+    assert float(rows["charge-sustaining SOC"]) == pytest.approx(
+        100.0 * (low + 0.1 * (high - low)), rel=1e-12
+    )
+    soc = np.linspace(phev.cs_soc_frac, high, 20001)
+    voc = np.asarray(pack.cell.voc_v(soc), dtype=float)
+    integral = float(np.sum(0.5 * (voc[1:] + voc[:-1]) * np.diff(soc)))
+    hand = pack.n_cells * pack.cell.capacity_ah * AH_TO_C * integral / 3.6e6
+    above = float(rows["energy above it (electric range)"])
+    assert above == pytest.approx(hand, rel=1e-6)  # trapezoid on 20 001 points
+    share = above / (pack.usable_energy_j / 3.6e6)
+    assert 0.9 < share < 0.93
+    hybrid = load_vehicle(root / "vehicle_p2_p4_hybrid_suv.yaml")
+    assert "charge-sustaining SOC" not in set(components_table(hybrid, 0.5)["quantity"])

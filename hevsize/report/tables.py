@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from hevsize import units
+from hevsize.components.battery import AH_TO_C
 from hevsize.performance import PerformanceReport, TopSpeed
 from hevsize.sizing.trace import DISTANCE_UNIT
 from hevsize.vehicle import Vehicle
@@ -286,6 +287,22 @@ def _machine_rows(vehicle: Vehicle) -> list[dict[str, Any]]:
     return rows
 
 
+def _plug_in_rows(vehicle: Vehicle) -> list[dict[str, Any]]:
+    """A plug-in's charge-sustaining SOC and the open-circuit energy above it, which is what
+    its electric range draws (`Vehicle.cs_soc_frac`; the usable energy is the whole
+    window's, which a review read as the range's)."""
+    pack, cs = vehicle.battery, vehicle.cs_soc_frac
+    if pack is None or cs is None or not vehicle.plug_in:
+        return []
+    cell = pack.cell
+    window_v = cell.ocv_integral_v(pack.soc_max_frac) - cell.ocv_integral_v(cs)
+    energy = pack.n_cells * cell.capacity_ah * AH_TO_C * float(window_v)
+    return [
+        _row("battery", "charge-sustaining SOC", "%", _pct(cs)),
+        _row("battery", "energy above it (electric range)", "kWh", energy / units.KWH_TO_J),
+    ]
+
+
 def _battery_rows(vehicle: Vehicle, soc_frac: float) -> list[dict[str, Any]]:
     pack = vehicle.battery
     if pack is None:
@@ -300,6 +317,7 @@ def _battery_rows(vehicle: Vehicle, soc_frac: float) -> list[dict[str, Any]]:
         _row("battery", "usable energy", "kWh", pack.usable_energy_j / units.KWH_TO_J),
         _row("battery", "SOC window low", "%", _pct(pack.soc_min_frac)),
         _row("battery", "SOC window high", "%", _pct(pack.soc_max_frac)),
+        *_plug_in_rows(vehicle),
         _row(
             "battery",
             f"discharge power at {_pct(soc_frac):.0f} % SOC",
