@@ -54,7 +54,7 @@ def estimated_ranges() -> Iterator[None]:
     For the refinement's many evaluations: the first trace covers 1.15 times the target,
     so a range that outlasts it meets its target by more than 15 %, which a few per cent
     cannot change, and running on to the end, where the battery's limits bind, costs
-    ~0.3 s a call against 0.04 s (the sized BEV: 17 s against 2 s for its 40 checks).
+    ~0.3 s a call against 0.04 s (the sized BEV's 40 checks: over 10 s against 2 s).
     The figures a design reports are verified outside it.
     """
     token = _SIMULATED_TO_END.set(False)
