@@ -307,3 +307,11 @@ def test_tyres_that_cannot_overcome_rolling_resistance_are_a_traction_verdict() 
     result = size(slippery, refine=False)
     assert result.verdict == "infeasible" and result.binding_constraint == "traction"
     assert "does not overcome the rolling resistance" in result.message
+
+
+def test_every_target_name_has_its_field() -> None:
+    from hevsize.sizing.targets import TARGET_FIELDS, TARGET_SENSES
+
+    assert list(TARGET_FIELDS) == list(TARGET_SENSES)
+    fields = {f.name for f in dataclasses.fields(DesignTargets)}
+    assert set(TARGET_FIELDS.values()) <= fields

@@ -35,7 +35,7 @@ from hevsize.sizing.mass import MassClosure, MassVerdict, close_mass
 from hevsize.sizing.refine import RefinementStep, refine
 from hevsize.sizing.report import ComponentRow, component_rows, mass_table
 from hevsize.sizing.rules import ConsumptionFigures, Infeasibility
-from hevsize.sizing.targets import DesignTargets
+from hevsize.sizing.targets import TARGET_FIELDS, DesignTargets
 from hevsize.sizing.trace import NullTrace, Trace, TraceEntry
 from hevsize.sizing.verify import TargetCheck, verify
 from hevsize.units import KWH_TO_J
@@ -167,22 +167,6 @@ def _closure(targets: DesignTargets, figures: ConsumptionFigures) -> MassClosure
     return close_mass(targets.glider.mass_kg + EPA_LOADED_VEHICLE_ALLOWANCE_KG, component_mass_kg)
 
 
-#: The `DesignTargets` field of each target name (`DesignTargets.given`).
-_TARGET_FIELDS = {
-    "acceleration": "acceleration",
-    "passing": "passing",
-    "top_speed": "top_speed_m_per_s",
-    "ev_top_speed": "ev_top_speed_m_per_s",
-    "grade_sustained": "grade_sustained",
-    "grade_peak": "grade_peak",
-    "start_grade": "start_grade_frac",
-    "ev_range": "ev_range",
-    "total_range": "total_range",
-    "fuel_budget": "fuel_budget",
-    "energy_budget": "energy_budget",
-}
-
-
 def spiral_drivers(targets: DesignTargets) -> tuple[str, ...]:
     """The targets without any one of which the mass closes (with the first-round
     consumption figures): the ones a mass spiral comes from. (A spiral named no target:
@@ -190,7 +174,7 @@ def spiral_drivers(targets: DesignTargets) -> tuple[str, ...]:
     figures = _initial_figures(targets)
     drivers = []
     for name in targets.given():
-        unset: dict[str, Any] = {_TARGET_FIELDS[name]: None}
+        unset: dict[str, Any] = {TARGET_FIELDS[name]: None}
         others = replace(targets, **unset)
         try:
             closed = _closure(others, figures).converged

@@ -39,6 +39,22 @@ TARGET_SENSES: Mapping[str, str] = MappingProxyType(
         "energy_budget": "max",
     }
 )
+#: The `DesignTargets` field that holds each target.
+TARGET_FIELDS: Mapping[str, str] = MappingProxyType(
+    {
+        "acceleration": "acceleration",
+        "passing": "passing",
+        "top_speed": "top_speed_m_per_s",
+        "ev_top_speed": "ev_top_speed_m_per_s",
+        "grade_sustained": "grade_sustained",
+        "grade_peak": "grade_peak",
+        "start_grade": "start_grade_frac",
+        "ev_range": "ev_range",
+        "total_range": "total_range",
+        "fuel_budget": "fuel_budget",
+        "energy_budget": "energy_budget",
+    }
+)
 #: Default required margin per target [-]: the sized design must beat each target by this
 #: share (the budgets are verified, not sized, so they carry none).
 DEFAULT_MARGIN_FRAC: float = 0.02
@@ -264,20 +280,9 @@ class DesignTargets:
 
     def given(self) -> tuple[str, ...]:
         """Names of the targets that are set, in `TARGET_SENSES` order."""
-        values = {
-            "acceleration": self.acceleration,
-            "passing": self.passing,
-            "top_speed": self.top_speed_m_per_s,
-            "ev_top_speed": self.ev_top_speed_m_per_s,
-            "grade_sustained": self.grade_sustained,
-            "grade_peak": self.grade_peak,
-            "start_grade": self.start_grade_frac,
-            "ev_range": self.ev_range,
-            "total_range": self.total_range,
-            "fuel_budget": self.fuel_budget,
-            "energy_budget": self.energy_budget,
-        }
-        return tuple(name for name in TARGET_SENSES if values[name] is not None)
+        return tuple(
+            name for name in TARGET_SENSES if getattr(self, TARGET_FIELDS[name]) is not None
+        )
 
     @property
     def is_plug_in_or_bev(self) -> bool:
