@@ -315,3 +315,11 @@ def test_every_target_name_has_its_field() -> None:
     assert list(TARGET_FIELDS) == list(TARGET_SENSES)
     fields = {f.name for f in dataclasses.fields(DesignTargets)}
     assert set(TARGET_FIELDS.values()) <= fields
+
+
+def test_top_speed_notes_read_as_the_performance_table() -> None:
+    # "limited by speed_limit" in the targets table beside "limited by speed limit" in the
+    # performance table of the same report.
+    path = next(p for p in SPECS if p.stem == "targets_p2_p4_phev_suv")
+    (check,) = [c for c in sized(path).checks if c.target == "top_speed"]
+    assert check.note.endswith("limited by speed limit")

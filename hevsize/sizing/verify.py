@@ -150,14 +150,20 @@ def check_top_speed(design: Design, targets: DesignTargets) -> tuple[float, str]
     if vehicle.architecture.is_hybrid and _engine_only_possible(vehicle):
         cond, note = _battery_neutral(vehicle, cond), "battery-neutral (engine alone)"
     result = top_speed(vehicle, cond)
-    return result.speed_m_per_s, f"{note}; limited by {result.binding}"
+    return result.speed_m_per_s, f"{note}; limited by {_label(result.binding)}"
+
+
+def _label(binding: str) -> str:
+    """A `TopSpeed.binding` as the report's words (``speed_limit``: "speed limit", as the
+    performance table has it)."""
+    return binding.replace("_", " ")
 
 
 def check_ev_top_speed(design: Design, targets: DesignTargets) -> tuple[float, str]:
     """Top speed on the machines alone [m/s]."""
     vehicle = design.vehicle
     result = top_speed(vehicle, _conditions(vehicle, include_engine=False))
-    return result.speed_m_per_s, f"limited by {result.binding}"
+    return result.speed_m_per_s, f"limited by {_label(result.binding)}"
 
 
 def _grade(vehicle: Vehicle, target: GradeTarget, sustained: bool) -> tuple[float, str]:
