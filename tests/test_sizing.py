@@ -323,3 +323,26 @@ def test_top_speed_notes_read_as_the_performance_table() -> None:
     path = next(p for p in SPECS if p.stem == "targets_p2_p4_phev_suv")
     (check,) = [c for c in sized(path).checks if c.target == "top_speed"]
     assert check.note.endswith("limited by speed limit")
+
+
+def test_the_cycle_cache_never_hands_one_vehicles_run_to_another() -> None:
+    """`sizing.cycles` caches cycle runs per vehicle object. Keyed by ``id(vehicle)`` alone,
+    a vehicle freed by the garbage collector handed its results to a new one at the same
+    address: the same targets file sized different designs from run to run (engine 123.08
+    or 123.45 kW for the P2 + P4 plug-in, 3 designs in 5 runs; a review). An entry at the
+    vehicle's address that belongs to another object is not a hit."""
+    from hevsize.api import load_vehicle
+    from hevsize.sizing import cycles as cy
+
+    root = Path(__file__).resolve().parents[1] / "requirements_specs"
+    vehicle = load_vehicle(root / "vehicle_bev_compact.yaml")
+    other = load_vehicle(root / "vehicle_bev_compact.yaml")
+    key = (id(vehicle), "udds", "ev", "ecms")
+    stale = cy._run(other, "udds", "ev", "ecms")
+    cy._CACHE[key] = cy._CACHE[(id(other), "udds", "ev", "ecms")]
+    try:
+        fresh = cy._run(vehicle, "udds", "ev", "ecms")
+    finally:
+        cy._CACHE.clear()
+    assert fresh is not stale
+    assert fresh.fuel_mass_kg == stale.fuel_mass_kg  # the same physics, run again

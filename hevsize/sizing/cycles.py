@@ -37,7 +37,7 @@ from hevsize.vehicle import Architecture, Vehicle
 
 #: A strategy by name, or by its parameters (`hevsize.evaluator.strategies`).
 Strategy = str | StrategyParams
-_CACHE: dict[tuple[int, str, str, Strategy], CycleResult] = {}
+_CACHE: dict[tuple[int, str, str, Strategy], tuple[Vehicle, CycleResult]] = {}
 #: Runs of `ev_range`, each going on from the SOC the one before left, before it
 #: extrapolates [-].
 _RANGE_RUNS = 8
@@ -86,12 +86,19 @@ def positive_wheel_energy_j_per_m(cycle: str, glider: Glider) -> float:
 
 
 def _run(vehicle: Vehicle, cycle: str, mode: str, strategy: Strategy) -> CycleResult:
+    """`_evaluate`, cached per vehicle object. The entry holds the vehicle, and a hit must
+    be that same object: a key of ``id(vehicle)`` alone let a vehicle that the garbage
+    collector had freed hand its results to a new one at the same address, so that the
+    same targets file sized different designs from one run to the next (engine 123.08 or
+    123.45 kW for the P2 + P4 plug-in; a review)."""
     key = (id(vehicle), cycle, mode, strategy)
-    if key not in _CACHE:
+    entry = _CACHE.get(key)
+    if entry is None or entry[0] is not vehicle:
         if len(_CACHE) > 64:
             _CACHE.clear()
-        _CACHE[key] = _evaluate(vehicle, shipped_cycle(cycle), mode, strategy)
-    return _CACHE[key]
+        entry = (vehicle, _evaluate(vehicle, shipped_cycle(cycle), mode, strategy))
+        _CACHE[key] = entry
+    return entry[1]
 
 
 def _evaluate(vehicle: Vehicle, cycle: Cycle, mode: str, strategy: Strategy) -> CycleResult:
