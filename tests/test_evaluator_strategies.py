@@ -295,3 +295,25 @@ def test_series_charge_points_lie_inside_the_generator_envelope(arch: str) -> No
     speed, torque = pt.series_operating_points
     assert np.all(torque / ratio <= -machine.max_gen_torque_n_m(ratio * speed))
     assert np.all(torque <= pt.engine.max_torque_n_m(speed))
+
+
+def test_the_rules_start_the_engine_where_ev_is_over_the_battery_limit() -> None:
+    """The shipped P2 + P4 plug-in on US06 with the rules: near the top of its window the
+    pack gives ~27 kW, and the rules chose EV points drawing 27-39 kW; the battery-limit
+    repair then ran the engine for one step, so 4 engine runs lasted 1 s where the minimum
+    on-time is 5 s (a review). An EV option over the discharge limit at the rules' SOC
+    now starts the engine as the rules do: every run lasts the minimum on-time (a run the
+    cycle's end cuts short aside)."""
+    from hevsize.api import load_vehicle
+    from hevsize.evaluator import RuleBasedParams
+
+    root = Path(__file__).resolve().parents[1] / "requirements_specs"
+    phev = load_vehicle(root / "vehicle_p2_p4_phev_suv.yaml")
+    frame = evaluate(phev, load_cycle("us06"), strategy="rule_based").to_dataframe()
+    on = frame["engine_on"].to_numpy().astype(int)
+    dt = frame["dt_s"].to_numpy()
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], on, [0]])))
+    runs = [(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True) if b < on.size]
+    assert len(runs) > 10
+    minimum = RuleBasedParams().min_engine_on_s
+    assert min(float(dt[a:b].sum()) for a, b in runs) >= minimum - 1e-9

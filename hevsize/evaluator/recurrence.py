@@ -259,12 +259,17 @@ def _rule_machine(
     charge_here = (inp.charge_at_rest & inp.standstill).tolist()
     must_start = (inp.traction & ~ev_ok).tolist()
     power = inp.power_w[d].tolist()
+    # The EV option's battery power: over the pack's discharge limit at the rules' SOC the
+    # engine must start too. (Else the rules chose EV and the battery-limit repair started
+    # the engine for a step: on the shipped plug-in's US06, 7 one-second starts that broke
+    # the minimum on- and off-times; a review.)
+    ev_power = [row[0] for row in power]
     breakpoints = inp.rear_share_soc_frac.tolist()
     on, latch, timer = False, False, float("inf")
     out, reasons = [], []
     for t, (dt, traction) in enumerate(zip(inp.dt_s.tolist(), inp.traction.tolist(), strict=True)):
         latch = soc < inp.soc_charge_on_frac or (latch and soc <= inp.soc_charge_off_frac)
-        must = must_start[t]
+        must = must_start[t] or (traction and ev_power[t] > pack.discharge_limit_w(soc))
         below = below_on[t] if on else below_off[t]
         if traction:
             want = not (below and ev_allowed[t] and soc > inp.soc_ev_min_frac and not latch)
@@ -354,6 +359,18 @@ class _PackCurves:
         voc = (1 - w) * self.voc_v[i] + w * self.voc_v[i + 1]
         r_ohm = self.r_chg_ohm if power_w < 0.0 else self.r_dis_ohm
         return self._change(power_w, voc, (1 - w) * r_ohm[i] + w * r_ohm[i + 1], dt_s)
+
+    def discharge_limit_w(self, soc: float) -> float:
+        """Largest terminal power at `soc` [W]: the current limit, the minimum voltage and
+        the matched load, as the discharge branch of `limited_soc_change` (without the
+        window's bottom, which the rules' EV threshold keeps away from)."""
+        grid = self.soc_grid
+        i = min(max(bisect.bisect_right(grid, soc) - 1, 0), len(grid) - 2)
+        w = min(max((soc - grid[i]) / (grid[i + 1] - grid[i]), 0.0), 1.0)
+        voc = (1 - w) * self.voc_v[i] + w * self.voc_v[i + 1]
+        r = (1 - w) * self.r_dis_ohm[i] + w * self.r_dis_ohm[i + 1]
+        current = max(min(self.max_discharge_a, (voc - self.min_voltage_v) / r, voc / (2 * r)), 0.0)
+        return voc * current - r * current**2
 
     def limited_soc_change(self, power_w: float, soc: float, dt_s: float) -> float:
         """`soc_change` of `power_w` clipped to ``[max_charge_power_in_window_w(soc, dt),
