@@ -261,8 +261,8 @@ def _rule_machine(
     power = inp.power_w[d].tolist()
     # The EV option's battery power: over the pack's discharge limit at the rules' SOC the
     # engine must start too. (Else the rules chose EV and the battery-limit repair started
-    # the engine for a step: on the shipped plug-in's US06, 7 one-second starts that broke
-    # the minimum on- and off-times; a review.)
+    # the engine for single steps: on the shipped plug-in's US06, 4 engine runs of 1 s
+    # against the 5 s minimum on-time; a review.)
     ev_power = [row[0] for row in power]
     breakpoints = inp.rear_share_soc_frac.tolist()
     on, latch, timer = False, False, float("inf")
