@@ -237,10 +237,14 @@ class BatteryPack:
     @property
     def usable_energy_j(self) -> float:
         """Open-circuit energy inside the SOC window [J]."""
-        window = self.cell.ocv_integral_v(self.soc_max_frac) - self.cell.ocv_integral_v(
-            self.soc_min_frac
-        )
-        return self.n_cells * self.cell.capacity_ah * AH_TO_C * float(window)
+        return self.open_circuit_energy_j(self.soc_min_frac, self.soc_max_frac)
+
+    def open_circuit_energy_j(self, low_soc_frac: float, high_soc_frac: float) -> float:
+        """Open-circuit energy between two SOCs, ``N_cells Q ∫ Voc dSOC`` [J] (negative
+        when `high_soc_frac` is the lower)."""
+        cell = self.cell
+        window = cell.ocv_integral_v(high_soc_frac) - cell.ocv_integral_v(low_soc_frac)
+        return self.n_cells * cell.capacity_ah * AH_TO_C * float(window)
 
     @property
     def mass_kg(self) -> float:

@@ -145,9 +145,7 @@ def max_speed_on_grade_m_per_s(
 
 def window_energy_j(battery: BatteryPack, soc_frac: float) -> float:
     """Open-circuit energy between ``soc_min_frac`` and `soc_frac` [J] (0 below the window)."""
-    cell = battery.cell
-    span = float(cell.ocv_integral_v(soc_frac) - cell.ocv_integral_v(battery.soc_min_frac))
-    return max(battery.n_cells * cell.capacity_ah * AH_TO_C * span, 0.0)
+    return max(battery.open_circuit_energy_j(battery.soc_min_frac, soc_frac), 0.0)
 
 
 def soc_after_j(battery: BatteryPack, soc_frac: float, energy_j: float) -> float:

@@ -18,7 +18,6 @@ import numpy as np
 import pandas as pd
 
 from hevsize import units
-from hevsize.components.battery import AH_TO_C
 from hevsize.performance import PerformanceReport, TopSpeed
 from hevsize.sizing.trace import DISTANCE_UNIT
 from hevsize.vehicle import Vehicle
@@ -294,9 +293,7 @@ def _plug_in_rows(vehicle: Vehicle) -> list[dict[str, Any]]:
     pack, cs = vehicle.battery, vehicle.cs_soc_frac
     if pack is None or cs is None or not vehicle.plug_in:
         return []
-    cell = pack.cell
-    window_v = cell.ocv_integral_v(pack.soc_max_frac) - cell.ocv_integral_v(cs)
-    energy = pack.n_cells * cell.capacity_ah * AH_TO_C * float(window_v)
+    energy = pack.open_circuit_energy_j(cs, pack.soc_max_frac)
     return [
         _row("battery", "charge-sustaining SOC", "%", _pct(cs)),
         _row("battery", "energy above it (electric range)", "kWh", energy / units.KWH_TO_J),
