@@ -457,14 +457,11 @@ def evaluate_command(
     with _reporting_errors():
         _check_engine_times(min_engine_on, min_engine_off, min_gear)
         if output is not None:
-            from hevsize.cycles import shipped_cycle_names
+            from hevsize.cycles import cycle_files
             from hevsize.outputs import check_output_dir
 
             # Before the work, not after it; a folder holding an input is refused.
-            shipped = shipped_cycle_names()
-            read: list[str | Path] = [Path(spec)]
-            read += [c for c in cycle or () if c.strip().lower() not in shipped]
-            check_output_dir(output, force=force, inputs=read)
+            check_output_dir(output, force=force, inputs=[spec, *cycle_files(cycle or [])])
         results = api.evaluate_vehicle(
             spec,
             cycle_names=cycle or ["udds", "hwfet"],

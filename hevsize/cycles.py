@@ -439,6 +439,13 @@ def shipped_cycle_names() -> list[str]:
     return names
 
 
+def cycle_files(names: Sequence[str]) -> list[str]:
+    """The cycles of `names` given as files, not by a shipped cycle's name (the inputs an
+    output folder must not hold, `hevsize.outputs.check_output_dir`)."""
+    shipped = set(shipped_cycle_names())
+    return [name for name in names if name.strip().lower() not in shipped]
+
+
 def _unknown_cycle(name: object) -> InputError:
     known = ", ".join(shipped_cycle_names())
     return InputError(f"unknown cycle {str(name)!r} (known: {known}) and no such file")

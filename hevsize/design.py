@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from hevsize import units
-from hevsize.cycles import load_distinct_cycles, shipped_cycle_names
+from hevsize.cycles import cycle_files, load_distinct_cycles
 from hevsize.energy import EnergyEvaluation, evaluate_energy
 from hevsize.errors import InputError, located
 from hevsize.evaluator.strategies import configured
@@ -123,7 +123,7 @@ def run_design(
     # The input first: an unreadable file is named as such, not through its report folder.
     vehicle_file = is_vehicle_file(targets_path)
     if outdir is not None:
-        check_output_dir(outdir, force=force, inputs=[targets_path, *_cycle_files(cycle_names)])
+        check_output_dir(outdir, force=force, inputs=[targets_path, *cycle_files(cycle_names)])
     say("reading the specification")
     sizing: SizingResult | None = None
     given: dict[str, Any] = {
@@ -234,12 +234,6 @@ def _fuel_m3_per_m(metrics: Any) -> float:
 def _energy_j_per_m(metrics: Any) -> float:
     """Fuel LHV + grid AC energy [Wh/km] -> J/m."""
     return float(metrics.total_energy_wh_per_km) * units.WH_TO_J / units.KM_TO_M
-
-
-def _cycle_files(cycle_names: Sequence[str]) -> list[str]:
-    """The cycles given as CSV files (not shipped names): inputs an output must not hold."""
-    shipped = set(shipped_cycle_names())
-    return [name for name in cycle_names if name.strip().lower() not in shipped]
 
 
 def is_vehicle_file(path: str | Path) -> bool:
