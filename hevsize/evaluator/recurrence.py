@@ -361,14 +361,15 @@ class _PackCurves:
         return self._change(power_w, voc, (1 - w) * r_ohm[i] + w * r_ohm[i + 1], dt_s)
 
     def discharge_limit_w(self, soc: float) -> float:
-        """Largest terminal power at `soc` [W]: the current limit, the minimum voltage and
-        the matched load, as the discharge branch of `limited_soc_change` (without the
-        window's bottom, which the rules' EV threshold keeps away from)."""
-        grid = self.soc_grid
-        i = min(max(bisect.bisect_right(grid, soc) - 1, 0), len(grid) - 2)
-        w = min(max((soc - grid[i]) / (grid[i + 1] - grid[i]), 0.0), 1.0)
+        """Largest terminal power at `soc` [W] (`_max_discharge_w`; without the window's
+        bottom, which the rules' EV threshold keeps away from)."""
+        i, w = self._cell(soc)
         voc = (1 - w) * self.voc_v[i] + w * self.voc_v[i + 1]
-        r = (1 - w) * self.r_dis_ohm[i] + w * self.r_dis_ohm[i + 1]
+        return self._max_discharge_w(voc, (1 - w) * self.r_dis_ohm[i] + w * self.r_dis_ohm[i + 1])
+
+    def _max_discharge_w(self, voc: float, r: float) -> float:
+        """Largest terminal power at `voc` and `r` [W]: the current limit, the minimum
+        voltage and the matched load (`BatteryPack.max_discharge_power_w`'s expressions)."""
         current = max(min(self.max_discharge_a, (voc - self.min_voltage_v) / r, voc / (2 * r)), 0.0)
         return voc * current - r * current**2
 
@@ -386,10 +387,7 @@ class _PackCurves:
         voc = (1 - w) * self.voc_v[i] + w * self.voc_v[i + 1]
         if power_w >= 0.0:
             r = (1 - w) * self.r_dis_ohm[i] + w * self.r_dis_ohm[i + 1]
-            current = max(
-                min(self.max_discharge_a, (voc - self.min_voltage_v) / r, voc / (2 * r)), 0.0
-            )
-            power_w = min(power_w, voc * current - r * current**2)
+            power_w = min(power_w, self._max_discharge_w(voc, r))
             return max(self._change(power_w, voc, r, dt_s), min(self.soc_min_frac - soc, 0.0))
         else:
             r = (1 - w) * self.r_chg_ohm[i] + w * self.r_chg_ohm[i + 1]

@@ -187,13 +187,12 @@ def ev_range(
         dt = np.asarray(result.steps["dt_s"], dtype=float)
         distance = np.cumsum(np.asarray(result.steps["speed_m_per_s"], dtype=float) * dt)
         engine_on = np.asarray(result.steps["engine_on"], dtype=bool)
-        unmet = np.asarray(result.steps["deficit_power_w"], dtype=float) > 1.0
-        below = np.flatnonzero((soc <= cs_soc + 1e-4) | engine_on | unmet)
+        deficit = np.asarray(result.steps["deficit_power_w"], dtype=float)
+        below = np.flatnonzero((soc <= cs_soc + 1e-4) | engine_on | (deficit > 1.0))
         rate = np.asarray(result.steps.get("fuel_rate_g_per_s", np.zeros_like(dt)))
         fuel = np.cumsum(rate * dt) / 1e3
         # Unmet demand within the range, not beyond its end, where the trace drives on (the
         # note then reported how far the last trace overshot: 82-5506 Wh for one range).
-        deficit = np.asarray(result.steps["deficit_power_w"], dtype=float)
         short = np.cumsum(np.maximum(deficit, 0.0) * dt)
         if below.size:
             i = int(below[0])
